@@ -1,0 +1,1 @@
+"""APO geometry core: scenes, features, contacts. Pure numpy/shapely, no ROS import."""

@@ -1,0 +1,51 @@
+"""Contacts between features, their names (formats.md) and the reduced contact set."""
+
+from dataclasses import dataclass
+
+KINDS = ("ve", "ev", "vv", "ee")
+
+
+@dataclass(frozen=True, order=True)
+class Contact:
+    """One feature pair in contact: ``kind`` in KINDS, feature names like ``peg/v0``, ``left/e2``."""
+
+    kind: str
+    moving: str
+    fixed: str
+
+    def to_json(self):
+        return {"kind": self.kind, "moving": self.moving, "fixed": self.fixed}
+
+    @staticmethod
+    def from_json(d):
+        return Contact(d["kind"], d["moving"], d["fixed"])
+
+    def __str__(self):
+        return f"{self.kind}:{self.moving}|{self.fixed}"
+
+
+def format_contact_set(contacts):
+    """Short stable text of a contact set, e.g. ``{ve:peg/v0|left/e2}``; ``free`` when empty."""
+    if not contacts:
+        return "free"
+    return "{" + ", ".join(str(c) for c in sorted(contacts)) + "}"
+
+
+def reduce_contacts(contacts, table):
+    """The reduced contact set of formats.md: ee implies its end contacts, vv its incident ones.
+
+    ``table`` is a FeatureTable (it knows the end vertices of edges and the edges at vertices).
+    """
+    kept = set(contacts)
+    for c in [c for c in kept if c.kind == "ee"]:
+        mv = table.moving_edge_vertices(c.moving)
+        fv = table.fixed_edge_vertices(c.fixed)
+        implied = {Contact("ve", v, c.fixed) for v in mv}
+        implied |= {Contact("ev", c.moving, v) for v in fv}
+        implied |= {Contact("vv", a, b) for a in mv for b in fv}
+        kept -= implied
+    for c in [c for c in kept if c.kind == "vv"]:
+        implied = {Contact("ve", c.moving, e) for e in table.fixed_vertex_edges(c.fixed)}
+        implied |= {Contact("ev", e, c.fixed) for e in table.moving_vertex_edges(c.moving)}
+        kept -= implied
+    return frozenset(kept)
