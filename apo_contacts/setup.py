@@ -24,6 +24,7 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": ["apo = apo_contacts.cli:main"],
-        "apo.commands": [],
+        "apo.commands": ["bench = apo_contacts.cli_bench:register"],
+        "apo.bench": [],
     },
 )
