@@ -25,5 +25,6 @@ setup(
     entry_points={
         "console_scripts": [],
         "apo.commands": [],
+        "apo.bench": [],
     },
 )
