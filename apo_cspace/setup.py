@@ -24,7 +24,10 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [],
-        "apo.commands": [],
+        "apo.commands": [
+            "model = apo_cspace.cli_model:register",
+            "plot = apo_cspace.cli_model:register_plot",
+        ],
         "apo.bench": [],
     },
 )

@@ -31,8 +31,8 @@ def project_numeric(table, contacts, poses, keep_theta=False, tol=1e-12, max_ite
     rho = table.m_radius
     minv = np.array([1.0, 1.0, 0.0 if keep_theta else 1.0 / rho**2])
     q = q0.copy()
-    it = 0
-    for it in range(1, max_iter + 1):
+    iterations = 0
+    for iterations in range(1, max_iter + 1):  # noqa: B007 (used after the loop)
         g, jac = stack_constraints(table, contacts, q)
         if g.shape[1] == 0:
             break
@@ -48,7 +48,7 @@ def project_numeric(table, contacts, poses, keep_theta=False, tol=1e-12, max_ite
             break
     g, _ = stack_constraints(table, contacts, q)
     res = np.max(np.abs(g), axis=1) if g.shape[1] else np.zeros(len(q))
-    return NumericProjection(q, res < 1e-9, res, it)
+    return NumericProjection(q, res < 1e-9, res, iterations)
 
 
 def config_distance(a, b, rho):

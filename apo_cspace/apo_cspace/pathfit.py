@@ -1,0 +1,62 @@
+"""Smooth curves in a feature's parameter space, pinned at the segment's end points (eq. 14).
+
+A segment's parameters u(t) are modelled on [t0, t1] as
+
+    u(t) = a (1 - s) + b s + sum_j c_j sin(j pi s),   s = (t - t0) / (t1 - t0)
+
+where a, b are the pinned start/end parameters (or fitted when an end is free) and the
+sine terms, which vanish at both ends, bend the curve through the projected observations.
+A curvature penalty (ridge on (j pi)^2 c_j) keeps it smooth; the number of terms grows
+with the number of observations. Least squares, one small solve per parameter.
+"""
+
+import numpy as np
+
+MAX_TERMS = 8
+
+
+def fit_pinned(t, u, t0, t1, start=None, end=None, smooth=1e-3, weights=None):
+    """Fit u (K, d) observed at times t (K,) on [t0, t1]; returns a callable curve(t) -> (M, d).
+
+    ``start``/``end`` pin the curve's value at t0/t1 (None = fitted from the data).
+    """
+    t = np.asarray(t, dtype=float)
+    u = np.asarray(u, dtype=float).reshape(len(t), -1)
+    d = u.shape[1]
+    span = max(t1 - t0, 1e-12)
+    w = np.ones(len(t)) if weights is None else np.asarray(weights, dtype=float)
+    n_terms = int(min(MAX_TERMS, max(0, (len(t) - 1) // 3)))
+    pin_a = None if start is None else np.asarray(start, dtype=float).reshape(d)
+    pin_b = None if end is None else np.asarray(end, dtype=float).reshape(d)
+    coef = np.zeros((2 + n_terms, d))
+
+    def basis(tt):
+        s = np.clip((np.asarray(tt, dtype=float) - t0) / span, 0.0, 1.0)
+        cols = [1.0 - s, s] + [np.sin(j * np.pi * s) for j in range(1, n_terms + 1)]
+        return np.stack(cols, axis=1)
+
+    if len(t):
+        b = basis(t)
+        free_cols = [k for k in range(2 + n_terms) if not ((k == 0 and pin_a is not None) or (k == 1 and pin_b is not None))]
+        rhs = u.copy()
+        if pin_a is not None:
+            rhs -= b[:, :1] * pin_a[None, :]
+        if pin_b is not None:
+            rhs -= b[:, 1:2] * pin_b[None, :]
+        a = b[:, free_cols] * w[:, None]
+        reg = np.array([0.0 if k < 2 else smooth * len(t) * (k - 1) ** 4 for k in free_cols])
+        lhs = a.T @ a + np.diag(reg) + 1e-12 * np.eye(len(free_cols))
+        sol = np.linalg.solve(lhs, a.T @ (rhs * w[:, None]))
+        coef[free_cols] = sol
+    if pin_a is not None:
+        coef[0] = pin_a
+    if pin_b is not None:
+        coef[1] = pin_b
+    if len(t) == 0:
+        coef[0] = pin_a if pin_a is not None else (pin_b if pin_b is not None else 0.0)
+        coef[1] = pin_b if pin_b is not None else coef[0]
+
+    def curve(tt):
+        return basis(np.atleast_1d(tt)) @ coef
+
+    return curve

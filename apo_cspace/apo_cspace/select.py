@@ -1,0 +1,117 @@
+"""C-surface selection (paper section 4.3): which contact set explains each observation.
+
+For every observation, every feasible combination (1-3 contacts) of its detected pairs is
+a candidate c-space feature. The observation is projected onto each, and each candidate
+gets a cost in units of the noise variance:
+
+    cost = d^2 / sigma^2            projection distance, Error (13) with a theta scale
+         + kappa * dimension        Occam term: a higher-dimensional feature always fits
+                                    closer (a facet contains its edges), so without it
+                                    minimum distance would never choose the edge
+         + (penetration / sigma)^2  soft form of "discard projections that collide"
+         + (violation / sigma)^2    soft form of "discard infeasible ones" (validity range)
+
+Candidates past ``reject`` sigmas of penetration or violation are discarded outright.
+Free space is always a candidate (distance 0, dimension 3). Segmentation (segment.py)
+then picks one state per observation from these costs.
+"""
+
+from dataclasses import dataclass
+from itertools import combinations
+
+import numpy as np
+
+from apo_contacts.collision import penetration_depth
+from apo_contacts.contacts import reduce_contacts
+from apo_cspace.features import InfeasibleContactSet
+from apo_cspace.numeric import config_distance
+
+FREE = frozenset()
+
+
+@dataclass(frozen=True)
+class SelectionParams:
+    """Noise model and weights of the selection cost (see module docstring)."""
+
+    sigma: float = 0.0005  # effective observation noise in the config metric (m)
+    kappa: float = 4.0  # cost per c-space dimension, in sigma^2 units
+    reject: float = 6.0  # hard limit on penetration / validity violation, in sigmas
+    max_contacts: int = 3
+
+    @staticmethod
+    def from_noise(sigma_xy, sigma_theta, rho, **kw):
+        """Parameters for a tracker with per-axis noise sigma_xy (m) and sigma_theta (rad)."""
+        return SelectionParams(sigma=float(np.hypot(sigma_xy, rho * sigma_theta)), **kw)
+
+
+@dataclass
+class Candidates:
+    """Per-observation candidate states and their costs (sparse)."""
+
+    states: list  # distinct contact sets (frozenset), index = state id; 0 is free space
+    frame_state: np.ndarray  # (K,) state id of each candidate entry
+    frame_index: np.ndarray  # (K,) observation index of each entry
+    cost: np.ndarray  # (K,) cost
+    distance: np.ndarray  # (K,) projection distance (m)
+
+
+def candidate_sets(pairs, table, max_contacts=3):
+    """Distinct reduced contact sets from subsets (size 1..max_contacts) of detected pairs."""
+    pairs = sorted(set(pairs))
+    out = set()
+    for k in range(1, min(max_contacts, len(pairs)) + 1):
+        for combo in combinations(pairs, k):
+            reduced = reduce_contacts(combo, table)
+            if len(reduced) == k:  # a subset that reduces is the same as a smaller one
+                out.add(reduced)
+    return out
+
+
+def score_candidates(table, features, poses, pairs_per_pose, params, window=2):
+    """Project each observation onto each of its candidate features and cost them.
+
+    ``features`` is a FeatureCache (features.get(contacts) -> Feature). A frame is also
+    scored against the candidate sets of the ``window`` frames on either side, so a pair
+    that noise pushed just past a detection threshold for a frame is still considered.
+    Work is grouped by contact set: each feature projects all its frames in one call.
+    """
+    poses = np.atleast_2d(poses)
+    n = len(poses)
+    by_set = {FREE: set(range(n))}
+    for i, pairs in enumerate(pairs_per_pose):
+        near = range(max(0, i - window), min(n, i + window + 1))
+        for cs in candidate_sets(pairs, table, params.max_contacts):
+            by_set.setdefault(cs, set()).update(near)
+    by_set = {cs: sorted(idx) for cs, idx in by_set.items()}
+    states, st, fi, cost, dist = [FREE], [], [], [], []
+    s2 = params.sigma**2
+    for cs, idx in by_set.items():
+        idx = np.asarray(idx, dtype=int)
+        if cs:
+            try:
+                feat = features.get(cs)
+            except InfeasibleContactSet:
+                continue
+            q = feat.project(poses[idx])
+            d = config_distance(q, poses[idx], table.m_radius)
+            viol = np.maximum(0.0, -feat.validity(q))
+            dim = feat.dimension
+        else:
+            q, d, viol, dim = poses[idx], np.zeros(len(idx)), np.zeros(len(idx)), 3
+        ok = np.all(np.isfinite(q), axis=1) & (viol < params.reject * params.sigma)
+        if not np.any(ok):
+            continue
+        idx, q, d, viol = idx[ok], q[ok], d[ok], viol[ok]
+        pen = penetration_depth(table, q)
+        keep = pen < params.reject * params.sigma
+        if not np.any(keep):
+            continue
+        sid = states.index(cs) if cs in states else len(states)
+        if sid == len(states):
+            states.append(cs)
+        c = (d[keep] ** 2 + pen[keep] ** 2 + viol[keep] ** 2) / s2 + params.kappa * dim
+        st.append(np.full(int(keep.sum()), sid))
+        fi.append(idx[keep])
+        cost.append(c)
+        dist.append(d[keep])
+    return Candidates(states, np.concatenate(st), np.concatenate(fi), np.concatenate(cost), np.concatenate(dist))
