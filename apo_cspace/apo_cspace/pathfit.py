@@ -21,7 +21,8 @@ def fit_pinned(t, u, t0, t1, start=None, end=None, smooth=1e-3, weights=None):
     ``start``/``end`` pin the curve's value at t0/t1 (None = fitted from the data).
     """
     t = np.asarray(t, dtype=float)
-    u = np.asarray(u, dtype=float).reshape(len(t), -1)
+    u = np.asarray(u, dtype=float)
+    u = u.reshape(len(t), -1) if u.size else u.reshape(0, np.size(start if start is not None else end))
     d = u.shape[1]
     span = max(t1 - t0, 1e-12)
     w = np.ones(len(t)) if weights is None else np.asarray(weights, dtype=float)
