@@ -28,6 +28,6 @@ setup(
             "model = apo_cspace.cli_model:register",
             "plot = apo_cspace.cli_model:register_plot",
         ],
-        "apo.bench": [],
+        "apo.bench": ["model = apo_cspace.bench_model:register"],
     },
 )

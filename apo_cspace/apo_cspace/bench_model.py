@@ -1,0 +1,68 @@
+"""``apo bench model``: accuracy and cost of the modeling engine on generated demonstrations."""
+
+import math
+import statistics
+import time
+
+import numpy as np
+
+from apo_contacts.cli_bench import machine_line
+
+
+def register(parser):
+    """Modeling engine: contact accuracy, error reduction, penetration and ms per observation."""
+    parser.add_argument("--frames", type=int, nargs="+", default=[64, 400])
+    parser.add_argument("--repeats", type=int, default=7, help="timed runs per case (median reported)")
+    parser.add_argument("--seeds", type=int, default=3, help="noise draws per case (accuracy averaged)")
+    parser.add_argument("--scenes", nargs="+", default=None, help="builtin scene names (default: all)")
+    parser.add_argument("--sigma-xy", type=float, default=0.0005)
+    parser.add_argument("--sigma-theta-deg", type=float, default=0.3)
+    parser.set_defaults(func=run)
+
+
+def run(args):
+    from apo_cspace.evaluate import score_model
+    from apo_cspace.model import ModelParams, build_model
+    from apo_cspace.synth import builtin_names, generate, load_builtin
+
+    print(machine_line())
+    print(f"noise: sigma_xy {args.sigma_xy * 1e3:.2f} mm, sigma_theta {args.sigma_theta_deg:.2f} deg; "
+          f"median of {args.repeats} timed runs; accuracy over {args.seeds} seeds")
+    head = (f"{'scene':<16}{'verts':>6}{'frames':>7}{'segs':>5}{'seq ok':>8}{'contact %':>10}"
+            f"{'rms raw':>9}{'rms corr':>9}{'ratio':>7}{'pen (m)':>10}{'ms/obs':>8}{'ms total':>9}")
+    print(head)
+    worst = {"accuracy": 1.0, "ratio": 0.0, "pen": 0.0}
+    for name in args.scenes or builtin_names():
+        scene, motion = load_builtin(name)
+        verts = len(scene.moving.polygon) + sum(len(b.polygon) for b in scene.fixed)
+        for frames in args.frames:
+            accs, oks, raws, cors, pens, segs = [], [], [], [], [], []
+            demo0 = None
+            for seed in range(args.seeds):
+                demo = generate(scene, motion, np.random.default_rng(seed), sigma_xy=args.sigma_xy,
+                                sigma_theta=math.radians(args.sigma_theta_deg), frames=frames)
+                demo0 = demo0 or demo
+                model = build_model(scene, demo.t, demo.observed, ModelParams.for_scene(scene))
+                s = score_model(scene, demo, model)
+                accs.append(s.contact_accuracy)
+                oks.append(s.sequence_ok)
+                raws.append(s.rms_raw_mm)
+                cors.append(s.rms_corrected_mm)
+                pens.append(s.max_penetration_m)
+                segs.append(len(model.segments))
+            times = []
+            for _ in range(args.repeats):
+                t0 = time.perf_counter()
+                build_model(scene, demo0.t, demo0.observed, ModelParams.for_scene(scene))
+                times.append(time.perf_counter() - t0)
+            med = statistics.median(times)
+            ratio = statistics.mean(cors) / statistics.mean(raws)
+            worst["accuracy"] = min(worst["accuracy"], min(accs))
+            worst["ratio"] = max(worst["ratio"], ratio)
+            worst["pen"] = max(worst["pen"], max(pens))
+            print(f"{name:<16}{verts:>6}{frames:>7}{statistics.median(segs):>5.0f}{sum(oks):>5}/{len(oks):<2}"
+                  f"{100 * statistics.mean(accs):>10.2f}{statistics.mean(raws):>9.3f}{statistics.mean(cors):>9.3f}"
+                  f"{ratio:>7.2f}{max(pens):>10.1e}{1e3 * med / frames:>8.3f}{1e3 * med:>9.1f}")
+    print(f"worst: contact accuracy {100 * worst['accuracy']:.2f}% (target >= 98), "
+          f"corrected/raw RMS {worst['ratio']:.2f} (target <= 0.5), penetration {worst['pen']:.1e} m (target <= 1e-6)")
+    return 0
