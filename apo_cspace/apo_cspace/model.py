@@ -207,3 +207,88 @@ def max_penetration(scene, model):
 
 def contacts_from_json(items):
     return frozenset(Contact.from_json(d) for d in items)
+
+
+@dataclass
+class FrameUpdate:
+    """What the incremental modeler knows after one more observation."""
+
+    index: int
+    detected: frozenset  # reduced contact set of conditions (1)-(3) at this frame
+    state: frozenset  # the provisional selected contact set of this frame
+    runs: list  # provisional segments so far: [(contact set, first, last)]
+
+
+class IncrementalModeler:
+    """Segmentation while a demonstration runs; ``finish()`` equals ``build_model`` exactly.
+
+    Each new frame is detected and scored against the candidate sets of itself and the
+    previous ``window`` frames; a set first seen now is also scored on those previous
+    frames. After the last frame every frame has been scored against the same sets as
+    offline, and the provisional Viterbi path is the offline one.
+    """
+
+    def __init__(self, scene, params=None):
+        from apo_contacts.contacts import reduce_contacts
+
+        self.scene = scene
+        self.params = params or ModelParams.for_scene(scene)
+        self.table = FeatureTable(scene)
+        self.features = FeatureCache(self.table)
+        self._reduce = reduce_contacts
+        self.t, self.poses, self.sets = [], [], []
+        self.states = [FREE]
+        self.costs = {}  # (frame, state id) -> cost
+
+    def add(self, t, pose):
+        from apo_cspace.segment import cost_matrix, viterbi
+        from apo_cspace.select import Candidates, candidate_sets, score_set
+
+        if self.t and not t > self.t[-1]:
+            raise ValueError(f"observation time {t} is not after {self.t[-1]}")
+        pose = np.asarray(pose, dtype=float).reshape(3)
+        if not np.all(np.isfinite(pose)):
+            raise ValueError("observation pose is not finite")
+        i = len(self.t)
+        self.t.append(float(t))
+        self.poses.append(pose)
+        pairs = detect_pairs(self.table, pose[None], self.scene.tolerances)[0]
+        sets = candidate_sets(pairs, self.table, self.params.selection.max_contacts)
+        self.sets.append(sets)
+        w = self.params.window
+        lo = max(0, i - w)
+        todo = {FREE: [i]}
+        for j in range(lo, i):
+            for cs in self.sets[j]:
+                todo.setdefault(cs, []).append(i)
+        for cs in sets:
+            frames = todo.setdefault(cs, [])
+            frames.extend(j for j in range(lo, i) if not any(cs in self.sets[k] for k in range(max(0, j - w), i)))
+            frames.append(i)
+        arr = np.asarray(self.poses)
+        for cs, frames in todo.items():
+            frames = sorted(set(frames))
+            keep, cost, _ = score_set(self.table, self.features, cs, arr[frames], self.params.selection)
+            if not np.any(keep):
+                continue
+            if cs not in self.states:
+                self.states.append(cs)
+            sid = self.states.index(cs)
+            for f, k, c in zip(frames, keep, cost, strict=True):
+                if k:
+                    self.costs[(f, sid)] = c
+        keys = np.array(list(self.costs.keys()))
+        cands = Candidates(self.states, keys[:, 1], keys[:, 0], np.array(list(self.costs.values())), None)
+        labels = viterbi(cost_matrix(cands, i + 1), self.params.segmentation)
+        runs, start = [], 0
+        for k in range(1, i + 2):
+            if k == i + 1 or labels[k] != labels[start]:
+                runs.append((self.states[labels[start]], start, k - 1))
+                start = k
+        return FrameUpdate(i, self._reduce(pairs, self.table), self.states[labels[i]], runs)
+
+    def finish(self):
+        """The full model of everything added so far (identical to build_model)."""
+        if not self.t:
+            raise ValueError("no observations")
+        return build_model(self.scene, np.asarray(self.t), np.asarray(self.poses), self.params)

@@ -84,34 +84,39 @@ def score_candidates(table, features, poses, pairs_per_pose, params, window=2):
             by_set.setdefault(cs, set()).update(near)
     by_set = {cs: sorted(idx) for cs, idx in by_set.items()}
     states, st, fi, cost, dist = [FREE], [], [], [], []
-    s2 = params.sigma**2
     for cs, idx in by_set.items():
         idx = np.asarray(idx, dtype=int)
-        if cs:
-            try:
-                feat = features.get(cs)
-            except InfeasibleContactSet:
-                continue
-            q = feat.project(poses[idx])
-            d = config_distance(q, poses[idx], table.m_radius)
-            viol = np.maximum(0.0, -feat.validity(q))
-            dim = feat.dimension
-        else:
-            q, d, viol, dim = poses[idx], np.zeros(len(idx)), np.zeros(len(idx)), 3
-        ok = np.all(np.isfinite(q), axis=1) & (viol < params.reject * params.sigma)
-        if not np.any(ok):
-            continue
-        idx, q, d, viol = idx[ok], q[ok], d[ok], viol[ok]
-        pen = penetration_depth(table, q)
-        keep = pen < params.reject * params.sigma
+        keep, c, d = score_set(table, features, cs, poses[idx], params)
         if not np.any(keep):
             continue
-        sid = states.index(cs) if cs in states else len(states)
-        if sid == len(states):
+        if cs not in states:
             states.append(cs)
-        c = (d[keep] ** 2 + pen[keep] ** 2 + viol[keep] ** 2) / s2 + params.kappa * dim
-        st.append(np.full(int(keep.sum()), sid))
+        st.append(np.full(int(keep.sum()), states.index(cs)))
         fi.append(idx[keep])
-        cost.append(c)
+        cost.append(c[keep])
         dist.append(d[keep])
     return Candidates(states, np.concatenate(st), np.concatenate(fi), np.concatenate(cost), np.concatenate(dist))
+
+
+def score_set(table, features, cs, poses, params):
+    """Cost of explaining each pose (K, 3) by contact set cs -> (keep (K,), cost (K,), distance (K,))."""
+    k = len(poses)
+    if cs:
+        try:
+            feat = features.get(cs)
+        except InfeasibleContactSet:
+            return np.zeros(k, dtype=bool), np.full(k, np.inf), np.full(k, np.inf)
+        q = feat.project(poses)
+        d = config_distance(q, poses, table.m_radius)
+        viol = np.maximum(0.0, -feat.validity(q))
+        dim = feat.dimension
+    else:
+        q, d, viol, dim = poses, np.zeros(k), np.zeros(k), 3
+    limit = params.reject * params.sigma
+    keep = np.all(np.isfinite(q), axis=1) & (viol < limit)
+    pen = np.full(k, np.inf)
+    if np.any(keep):
+        pen[keep] = penetration_depth(table, q[keep])
+    keep &= pen < limit
+    cost = np.where(keep, (d**2 + pen**2 + viol**2) / params.sigma**2 + params.kappa * dim, np.inf)
+    return keep, cost, d
