@@ -1,0 +1,134 @@
+"""Synthetic demonstrations: exact compliant paths sampled in time, plus observation noise."""
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from apo_contacts.contacts import reduce_contacts
+from apo_contacts.features import FeatureTable
+from apo_cspace.synth.check import validate
+from apo_cspace.synth.path import solve_motion
+
+SIGMA_XY = 0.0005  # m, default position noise (1 sigma)
+SIGMA_THETA = math.radians(0.3)  # rad, default angle noise (1 sigma)
+
+
+@dataclass
+class Segment:
+    """Frames ``first..last`` (inclusive) of one leg, with its declared contact set."""
+
+    leg: int
+    name: str
+    contacts: frozenset
+    first: int
+    last: int
+    t_start: float
+    t_end: float
+    start: np.ndarray
+    end: np.ndarray
+
+
+@dataclass
+class Demo:
+    """A generated demonstration; poses are (N, 3) arrays of (x [m], y [m], theta [rad])."""
+
+    scene: object
+    motion: object
+    t: np.ndarray
+    true_poses: np.ndarray
+    true_contacts: list
+    true_segments: list
+    observed: np.ndarray
+    outlier: np.ndarray
+    legs: list = field(default_factory=list)  # every leg (also those with no frame): Segment
+    sigma_xy: float = 0.0
+    sigma_theta: float = 0.0
+    seed: object = None
+
+
+def min_jerk(tau):
+    """Minimum-jerk time scaling s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5 on [0, 1]."""
+    tau = np.clip(tau, 0.0, 1.0)
+    return tau**3 * (10.0 - 15.0 * tau + 6.0 * tau**2)
+
+
+def sample_times(total, rate=None, frames=None):
+    """Frame times over [0, total]: ``frames`` evenly spaced (ends included) or every 1/rate s."""
+    if rate is not None and frames is not None:
+        raise ValueError("give rate or frames, not both")
+    if rate is not None:
+        if not rate > 0:
+            raise ValueError("rate must be positive")
+        n = int(math.floor(total * rate + 1e-9))
+        return np.arange(n + 1) / rate
+    if frames is None or frames < 2:
+        raise ValueError("frames must be >= 2")
+    return np.linspace(0.0, total, int(frames))
+
+
+def generate(
+    scene,
+    motion,
+    rng=None,
+    sigma_xy=SIGMA_XY,
+    sigma_theta=SIGMA_THETA,
+    rate=None,
+    frames=None,
+    outliers=0.0,
+    outlier_scale=10.0,
+):
+    """Generate a validated demonstration of ``motion`` in ``scene``.
+
+    ``frames`` defaults to the motion's own frame count; ``rate`` (Hz) samples every 1/rate s
+    instead. ``outliers`` is the fraction of frames whose noise is ``outlier_scale`` times
+    larger (flagged in ``Demo.outlier``). ``rng`` is a numpy Generator or a seed.
+    Raises InputError (naming the motion file and leg) when the motion is not executable.
+    """
+    seed = rng if not isinstance(rng, np.random.Generator) else None
+    rng = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
+    table = FeatureTable(scene)
+    paths = solve_motion(table, motion)
+    starts = np.concatenate([[0.0], np.cumsum([p.leg.duration for p in paths])])
+    total = float(starts[-1])
+    if rate is None and frames is None:
+        frames = motion.frames
+    t = sample_times(total, rate, frames)
+    leg_of = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(paths) - 1)
+    poses = np.empty((len(t), 3))
+    for k, p in enumerate(paths):
+        sel = leg_of == k
+        if np.any(sel):
+            lam = p.lam_end * min_jerk((t[sel] - starts[k]) / p.leg.duration)
+            poses[sel] = p.pose(lam)
+    contacts = [paths[k].leg.contacts for k in leg_of]
+    for i, ti in enumerate(t):  # a frame exactly at a transition holds both legs' contacts
+        k = leg_of[i]
+        if k > 0 and abs(ti - starts[k]) < 1e-12:
+            contacts[i] = reduce_contacts(paths[k - 1].leg.contacts | paths[k].leg.contacts, table)
+    validate(table, motion, paths, starts, t, poses, leg_of)
+    legs = []
+    for k, p in enumerate(paths):
+        idx = np.flatnonzero(leg_of == k)
+        first, last = (int(idx[0]), int(idx[-1])) if len(idx) else (-1, -2)
+        legs.append(
+            Segment(
+                k,
+                p.leg.name,
+                p.leg.contacts,
+                first,
+                last,
+                float(starts[k]),
+                float(starts[k + 1]),
+                p.start.copy(),
+                p.end.copy(),
+            )
+        )
+    segments = [s for s in legs if s.first >= 0]
+    noise = np.column_stack([rng.normal(0, sigma_xy, (len(t), 2)), rng.normal(0, sigma_theta, len(t))])
+    outlier = np.zeros(len(t), dtype=bool)
+    n_out = int(round(outliers * len(t)))
+    if n_out:
+        outlier[rng.choice(len(t), n_out, replace=False)] = True
+        noise[outlier] *= outlier_scale
+    return Demo(scene, motion, t, poses, contacts, segments, poses + noise, outlier, legs, sigma_xy, sigma_theta, seed)

@@ -1,0 +1,115 @@
+"""Bundled scenes/motions and writers of a Demo: observation CSV and ground-truth JSON."""
+
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from apo_contacts.contacts import format_contact_set
+from apo_contacts.features import FeatureTable
+from apo_contacts.scene import load_scene
+from apo_cspace.synth.motion import load_motion
+
+
+def _data_dir(kind):
+    return Path(__file__).resolve().parent.parent / "data" / kind
+
+
+def builtin_names():
+    """Names of the bundled demonstrations (each has a scene and a motion of that name)."""
+    scenes = {p.name[:-5] for p in _data_dir("scenes").iterdir() if p.name.endswith(".json")}
+    motions = {p.name[:-5] for p in _data_dir("motions").iterdir() if p.name.endswith(".json")}
+    return sorted(scenes & motions)
+
+
+def builtin_scene_path(name):
+    return str(_data_dir("scenes") / f"{name}.json")
+
+
+def builtin_motion_path(name):
+    return str(_data_dir("motions") / f"{name}.json")
+
+
+def load_builtin(name):
+    """(Scene, Motion) of a bundled demonstration; KeyError for an unknown name."""
+    if name not in builtin_names():
+        raise KeyError(f"no builtin demonstration {name!r} (have: {', '.join(builtin_names())})")
+    scene = load_scene(builtin_scene_path(name))
+    return scene, load_motion(builtin_motion_path(name), FeatureTable(scene))
+
+
+def atomic_write(path, text):
+    """Write text to path via a temp file in the same folder + os.replace."""
+    folder = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-", suffix=os.path.basename(path))
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def observations_csv(demo):
+    """The formats.md observation CSV: t,x,y,theta, then extra columns outlier,segment."""
+    seg = np.full(len(demo.t), -1)
+    for k, s in enumerate(demo.true_segments):
+        seg[s.first : s.last + 1] = k
+    lines = ["t,x,y,theta,outlier,segment"]
+    for i in range(len(demo.t)):
+        x, y, th = demo.observed[i]
+        lines.append(f"{demo.t[i]:.9f},{x:.9f},{y:.9f},{th:.9f},{int(demo.outlier[i])},{seg[i]}")
+    return "\n".join(lines) + "\n"
+
+
+def _contacts_json(cs):
+    return [c.to_json() for c in sorted(cs)]
+
+
+def truth_json(demo):
+    """Ground truth as a JSON-ready dict: frames (t, true pose, contacts), segments and legs."""
+
+    def seg(s):
+        return {
+            "leg": s.leg,
+            "name": s.name,
+            "contacts": _contacts_json(s.contacts),
+            "label": format_contact_set(s.contacts),
+            "observations": [s.first, s.last],
+            "t_start": s.t_start,
+            "t_end": s.t_end,
+            "start": s.start.tolist(),
+            "end": s.end.tolist(),
+        }
+
+    return {
+        "scene": demo.scene.name,
+        "motion": demo.motion.name,
+        "seed": demo.seed if isinstance(demo.seed, (int, type(None))) else str(demo.seed),
+        "sigma_xy": demo.sigma_xy,
+        "sigma_theta": demo.sigma_theta,
+        "frames": [
+            {
+                "t": float(demo.t[i]),
+                "pose": demo.true_poses[i].tolist(),
+                "observed": demo.observed[i].tolist(),
+                "outlier": bool(demo.outlier[i]),
+                "contacts": _contacts_json(demo.true_contacts[i]),
+            }
+            for i in range(len(demo.t))
+        ],
+        "segments": [seg(s) for s in demo.true_segments],
+        "legs": [seg(s) for s in demo.legs],
+    }
+
+
+def save_observations_csv(demo, path):
+    atomic_write(path, observations_csv(demo))
+
+
+def save_truth_json(demo, path):
+    atomic_write(path, json.dumps(truth_json(demo), indent=1) + "\n")
