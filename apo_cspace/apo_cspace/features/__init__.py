@@ -1,0 +1,51 @@
+"""Analytic c-space obstacle features (after Brost, as cspace-math.md derives them).
+
+``feature_for(table, contacts)`` returns the Feature of a reduced contact set: FreeSpace,
+Facet (facet-ve / facet-ev), ThetaEdge (edge-class1..3, edge-vv), FixedThetaLine
+(edge-class0, edge-parallel) or Vertex; it raises InfeasibleContactSet when the set
+defines no feature. ``FeatureCache`` memoises it per contact set.
+"""
+
+from apo_cspace.features.base import Feature, InfeasibleContactSet
+from apo_cspace.features.edges import FixedThetaLine, ThetaEdge
+from apo_cspace.features.facets import Facet
+from apo_cspace.features.factory import feature_for
+from apo_cspace.features.free import FreeSpace
+from apo_cspace.features.vertex import Vertex
+
+__all__ = [
+    "Facet",
+    "Feature",
+    "FeatureCache",
+    "FixedThetaLine",
+    "FreeSpace",
+    "InfeasibleContactSet",
+    "ThetaEdge",
+    "Vertex",
+    "feature_for",
+]
+
+
+class FeatureCache:
+    """Memoised feature_for for one FeatureTable; an infeasible set re-raises its error."""
+
+    def __init__(self, table):
+        self.table = table
+        self._store = {}
+
+    def get(self, contacts):
+        """The Feature of ``contacts`` (raises InfeasibleContactSet like feature_for)."""
+        key = frozenset(contacts)
+        hit = self._store.get(key)
+        if hit is None:
+            try:
+                hit = feature_for(self.table, key)
+            except InfeasibleContactSet as e:
+                hit = e
+            self._store[key] = hit
+        if isinstance(hit, InfeasibleContactSet):
+            raise hit
+        return hit
+
+    def __len__(self):
+        return len(self._store)

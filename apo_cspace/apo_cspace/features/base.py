@@ -1,0 +1,120 @@
+"""The Feature interface shared by every c-space feature class, and its validity margins."""
+
+import numpy as np
+
+from apo_cspace.constraints import stack_constraints
+
+
+class InfeasibleContactSet(ValueError):
+    """The contact set defines no c-space feature (contradictory, overdetermined or never applicable)."""
+
+
+def wrap(a):
+    """Angle(s) wrapped to [-pi, pi)."""
+    return (np.asarray(a, dtype=float) + np.pi) % (2 * np.pi) - np.pi
+
+
+def unwrap_to(theta, ref):
+    """theta shifted by a multiple of 2 pi to lie nearest ref (element-wise)."""
+    return theta + 2 * np.pi * np.round((ref - theta) / (2 * np.pi))
+
+
+def as_poses(q):
+    """(N, 3) float array from one pose or many."""
+    return np.atleast_2d(np.asarray(q, dtype=float))
+
+
+class Feature:
+    """A c-space obstacle feature of one contact set, vectorized over poses.
+
+    Attributes: ``contacts`` (frozenset of Contact), ``dimension`` (3 free, 2 facet, 1 edge,
+    0 vertex), ``kind`` (e.g. ``"facet-ve"``, ``"edge-class3"``), ``param_names``.
+    ``params(q) (N, 3) -> u (N, d)`` is the inverse map (the paper's projection in parameter
+    form), ``point(u) (N, d) -> q (N, 3)`` the forward map, ``project(q)`` their composition.
+    """
+
+    kind = "feature"
+    dimension = 3
+    param_names = ()
+
+    def __init__(self, table, contacts, geoms):
+        self.table = table
+        self.contacts = frozenset(contacts)
+        self.rho = float(table.m_radius)
+        self.geoms = tuple(geoms)
+        ranged = [g for g in self.geoms if g.p_e is not None]
+        self._pe = np.array([g.p_e for g in ranged]).reshape(-1, 3, 2)
+        self._pf = np.array([g.p_f for g in ranged]).reshape(-1, 3)
+        self._pl = np.array([g.p_len for g in ranged], dtype=float)
+        angled = [g for g in self.geoms if g.centre is not None]
+        self._centre = np.array([g.centre for g in angled], dtype=float)
+        self._half = np.array([g.half for g in angled], dtype=float)
+
+    @property
+    def n_params(self):
+        return len(self.param_names)
+
+    def params(self, q):
+        """Inverse map: parameters (N, d) of the projections of poses q (N, 3)."""
+        raise NotImplementedError
+
+    def point(self, u):
+        """Forward map: configurations (N, 3) at parameters u (N, d)."""
+        raise NotImplementedError
+
+    def project(self, q):
+        """The paper's projection of poses (N, 3) onto the feature: point(params(q))."""
+        return self.point(self.params(q))
+
+    def residual(self, q):
+        """Constraint residuals g (N, R) of the contact set at poses q (metres)."""
+        return stack_constraints(self.table, self.contacts, as_poses(q))[0]
+
+    def validity(self, q_or_u):
+        """Margin (N,) in metres, >= 0 inside the validity range.
+
+        Takes poses (N, 3), which are projected first, or parameters (N, d). The margin is
+        the smallest of: p and L - p of every perimeter parameter, and rho times the angular
+        distance of theta to the ends of every contact's applicability interval.
+        """
+        a = np.asarray(q_or_u, dtype=float)
+        a = a.reshape(1, -1) if a.ndim == 1 else a
+        if a.shape[1] == 3 and self.n_params != 3:
+            return self.margin_on(self.project(a))
+        return self.margin_on(self.point(a))
+
+    def margin_on(self, q):
+        """Validity margin (N,) of configurations q that lie on the feature."""
+        q = as_poses(q)
+        return np.minimum(self._p_margin(q[:, :2], q[:, 2]), self.angle_margin(q[:, 2]))
+
+    def p_values(self, t, theta):
+        """Perimeter parameters (N, P) of the ranged contacts at translations t (N, 2) and theta (N,)."""
+        tr = trig(theta)
+        e = np.einsum("nj,pjk->npk", tr, self._pe)
+        return np.einsum("npk,nk->np", e, t) + tr @ self._pf.T
+
+    def _p_margin(self, t, theta):
+        if not len(self._pl):
+            return np.full(len(t), np.inf)
+        p = self.p_values(t, theta)
+        m = np.min(np.minimum(p, self._pl[None, :] - p), axis=1)
+        return np.where(np.isnan(m), -np.inf, m)
+
+    def angle_margin(self, theta):
+        """rho times the smallest angular distance (N,) of theta inside the applicability intervals."""
+        theta = np.asarray(theta, dtype=float).reshape(-1)
+        if not len(self._centre):
+            return np.full(len(theta), np.inf)
+        off = np.abs(wrap(theta[:, None] - self._centre[None, :]))
+        return self.rho * np.min(self._half[None, :] - off, axis=1)
+
+    def __repr__(self):
+        names = ", ".join(str(c) for c in sorted(self.contacts)) or "free"
+        return f"<{type(self).__name__} {self.kind} dim {self.dimension}: {names}>"
+
+
+def trig(theta):
+    """(N, 3) array [1, cos theta, sin theta] that every coefficient form multiplies."""
+    theta = np.asarray(theta, dtype=float).reshape(-1)
+    return np.stack([np.ones_like(theta), np.cos(theta), np.sin(theta)], axis=1)

@@ -1,0 +1,197 @@
+"""feature_for: the c-space feature of a reduced contact set, by the rank of its constraints.
+
+Every contact contributes rows linear in T at fixed theta (geometry.py). With an ee contact
+theta is fixed and the rows are a plain linear system; otherwise two independent rows give a
+theta-edge, parallel rows fix theta* by their consistency, and a third row is solved along
+a pair's edge by bracketed root finding in theta (numeric projection as the fallback).
+"""
+
+from itertools import combinations
+
+import numpy as np
+
+from apo_cspace.features.base import InfeasibleContactSet, wrap
+from apo_cspace.features.edges import FixedThetaLine, ThetaEdge, eval_rows, solve_pair
+from apo_cspace.features.facets import Facet
+from apo_cspace.features.free import FreeSpace
+from apo_cspace.features.geometry import contact_geometry
+from apo_cspace.features.vertex import Vertex
+from apo_cspace.numeric import project_numeric
+
+PARALLEL_EPS = 1e-9  # |n1 x n2| below this at every theta: the two rows are parallel
+RANK_EPS = 1e-9  # smallest singular value of a fixed-theta row matrix counted as independent
+CONSISTENT_TOL = 1e-9  # m: a row residual below this is satisfied
+VALID_SLACK = 1e-9  # m: a solution this far outside its validity range still counts
+ANGLE_TOL = 1e-9  # rad: two ee contacts agree on theta
+GRID = 1441  # theta samples on [-pi, pi] for bracketing roots (0.25 degree)
+BISECT_STEPS = 55
+_EDGE_KINDS = {("ve", "ve"): "edge-class1", ("ev", "ev"): "edge-class2", ("ev", "ve"): "edge-class3"}
+
+
+def feature_for(table, contacts):
+    """The Feature of a contact set (iterable of Contact); InfeasibleContactSet if there is none."""
+    contacts = frozenset(contacts)
+    if not contacts:
+        return FreeSpace(table)
+    geoms = [contact_geometry(table, c) for c in sorted(contacts)]
+    rows_n = np.concatenate([g.rows_n for g in geoms])
+    rows_k = np.concatenate([g.rows_k for g in geoms])
+    owner = [k for k, g in enumerate(geoms) for _ in range(len(g.rows_k))]
+    fixed = [g for g in geoms if g.theta_fixed is not None]
+    if fixed:
+        theta = fixed[0].theta_fixed
+        for g in fixed[1:]:
+            if abs(wrap(g.theta_fixed - theta)) > ANGLE_TOL:
+                raise InfeasibleContactSet(
+                    f"{_name(contacts)}: {fixed[0].contact} needs theta = {theta:.6f} but {g.contact} needs {g.theta_fixed:.6f}"
+                )
+        return _best(contacts, [_at_fixed_theta(table, contacts, geoms, rows_n, rows_k, theta, "edge-class0")])
+    if len(rows_k) == 1:
+        return Facet(table, contacts, geoms[0])
+    grid = np.linspace(-np.pi, np.pi, GRID)
+    n_grid, _ = eval_rows(rows_n, rows_k, grid)
+    pairs = list(combinations(range(len(rows_k)), 2))
+    det_abs = {pr: np.abs(n_grid[:, pr[0], 0] * n_grid[:, pr[1], 1] - n_grid[:, pr[0], 1] * n_grid[:, pr[1], 0]) for pr in pairs}
+    parallel = [pr for pr in pairs if det_abs[pr].max() < PARALLEL_EPS]
+    if parallel:
+        i, j = parallel[0]
+        found = []
+        for theta in _parallel_thetas(rows_n, rows_k, i, j, contacts):
+            try:
+                found.append(_at_fixed_theta(table, contacts, geoms, rows_n, rows_k, theta, "edge-parallel"))
+            except InfeasibleContactSet as e:
+                last = e
+        if not found:
+            raise last
+        return _best(contacts, found)
+    base = max(pairs, key=lambda pr: det_abs[pr].min())
+    if len(rows_k) == 2:
+        return ThetaEdge(table, contacts, geoms, rows_n, rows_k, _edge_kind(geoms, owner, base))
+    return _along_edge(table, contacts, geoms, rows_n, rows_k, owner, base, grid)
+
+
+def _name(contacts):
+    return "{" + ", ".join(str(c) for c in sorted(contacts)) + "}"
+
+
+def _edge_kind(geoms, owner, pair):
+    a, b = owner[pair[0]], owner[pair[1]]
+    if a == b:
+        return "edge-vv"
+    kinds = tuple(sorted((geoms[a].contact.kind, geoms[b].contact.kind)))
+    return _EDGE_KINDS.get(kinds, "edge-vv")
+
+
+def _best(contacts, found):
+    """The candidate feature with the largest validity margin; raise if none is applicable."""
+    feat, margin = max(found, key=lambda fm: fm[1])
+    if margin < -VALID_SLACK:
+        raise InfeasibleContactSet(f"{_name(contacts)}: outside the validity range (margin {margin:.3g} m)")
+    return feat
+
+
+def _at_fixed_theta(table, contacts, geoms, rows_n, rows_k, theta, line_kind):
+    """(feature, margin) when theta is known: a linear system in T of rank 2 (vertex) or 1 (line)."""
+    n, d = eval_rows(rows_n, rows_k, np.array([theta]))
+    n, d = n[0], d[0]
+    s = np.linalg.svd(n, compute_uv=False)
+    t = np.linalg.pinv(n, rcond=RANK_EPS) @ d
+    res = float(np.max(np.abs(n @ t - d)))
+    if res > CONSISTENT_TOL:
+        raise InfeasibleContactSet(f"{_name(contacts)}: contradictory at theta = {theta:.6f} (residual {res:.3g} m)")
+    if len(s) > 1 and s[1] > RANK_EPS:
+        q = np.array([t[0], t[1], theta])
+        feat = Vertex(table, contacts, geoms, q[None, :])
+        return feat, float(feat.margin_on(q)[0])
+    anchor = next(g for g in geoms if g.p_e is not None)
+    feat = FixedThetaLine(table, contacts, geoms, theta, anchor, line_kind)
+    return feat, float(feat.angle_margin(theta)[0])
+
+
+def _parallel_thetas(rows_n, rows_k, i, j, contacts):
+    """theta* where two rows with parallel normals (n_j = sign n_i) are consistent: A + B cos + C sin = 0."""
+    n0, _ = eval_rows(rows_n, rows_k, np.array([0.0]))
+    sign = 1.0 if n0[0, i] @ n0[0, j] > 0 else -1.0
+    a, b, c = rows_k[j] - sign * rows_k[i]
+    r = np.hypot(b, c)
+    if r < CONSISTENT_TOL:
+        what = "dependent (the same constraint twice)" if abs(a) < CONSISTENT_TOL else "parallel and never consistent"
+        raise InfeasibleContactSet(f"{_name(contacts)}: contacts are {what}")
+    ratio = -a / r
+    if abs(ratio) > 1 + 1e-12:
+        raise InfeasibleContactSet(f"{_name(contacts)}: parallel contacts never hold together")
+    phi = np.arctan2(c, b)
+    delta = float(np.arccos(np.clip(ratio, -1.0, 1.0)))
+    roots = [float(wrap(phi + delta))]
+    if delta > 1e-12:
+        roots.append(float(wrap(phi - delta)))
+    return roots
+
+
+def _along_edge(table, contacts, geoms, rows_n, rows_k, owner, base, grid):
+    """Three or more rows without parallel pairs: solve the others along the base pair's edge."""
+    bn, bk = rows_n[list(base)], rows_k[list(base)]
+    others = [r for r in range(len(rows_k)) if r not in base]
+
+    def h(theta):
+        t, _ = solve_pair(bn, bk, theta)
+        n, d = eval_rows(rows_n[others], rows_k[others], theta)
+        return np.einsum("nrk,nk->nr", n, t) - d, t
+
+    hg, tg = h(grid)
+    live = np.max(np.abs(hg), axis=0) > CONSISTENT_TOL
+    if not np.any(live):  # every extra row is implied by the pair: still an edge
+        return ThetaEdge(table, contacts, geoms, bn, bk, _edge_kind(geoms, owner, base))
+    r = int(np.flatnonzero(live)[0])
+    roots = _bracketed_roots(lambda th: h(th)[0][:, r], grid, hg[:, r])
+    cand = []
+    if len(roots):
+        res, t = h(roots)
+        ok = np.max(np.abs(res), axis=1) < CONSISTENT_TOL
+        cand = [np.array([t[k, 0], t[k, 1], roots[k]]) for k in np.flatnonzero(ok)]
+    if not cand:
+        cand = _numeric_candidates(table, contacts, grid, hg, tg)
+    if not cand:
+        raise InfeasibleContactSet(f"{_name(contacts)}: overdetermined, no configuration satisfies every contact")
+    cand = _dedupe(np.array(cand))
+    probe = Vertex(table, contacts, geoms, cand)
+    margin = probe.margin_on(cand)
+    order = np.argsort(-margin)
+    return _best(contacts, [(Vertex(table, contacts, geoms, cand[order]), float(margin[order[0]]))])
+
+
+def _bracketed_roots(f, grid, fg):
+    """Roots of a scalar function of theta bracketed by sign changes on the grid (vectorized bisection)."""
+    k = np.flatnonzero(np.sign(fg[:-1]) * np.sign(fg[1:]) <= 0)
+    if not len(k):
+        return np.zeros(0)
+    lo, hi, flo = grid[k].copy(), grid[k + 1].copy(), fg[k].copy()
+    for _ in range(BISECT_STEPS):
+        mid = 0.5 * (lo + hi)
+        fm = f(mid)
+        left = np.sign(fm) * np.sign(flo) <= 0
+        hi = np.where(left, mid, hi)
+        lo = np.where(left, lo, mid)
+        flo = np.where(left, flo, fm)
+    return 0.5 * (lo + hi)
+
+
+def _numeric_candidates(table, contacts, grid, hg, tg):
+    """Fallback for tangent roots (no sign change): Gauss-Newton from local minima of the residual."""
+    size = np.sum(hg**2, axis=1)
+    k = np.flatnonzero((size <= np.roll(size, 1)) & (size <= np.roll(size, -1)))
+    if not len(k):
+        return []
+    seeds = np.column_stack([tg[k], grid[k]])
+    proj = project_numeric(table, contacts, seeds)
+    return [q for q, ok in zip(proj.poses, proj.converged, strict=True) if ok]
+
+
+def _dedupe(cand):
+    keep = []
+    for q in cand:
+        q = q.copy()
+        q[2] = float(wrap(q[2]))
+        if all(np.max(np.abs(np.r_[q[:2] - p[:2], wrap(q[2] - p[2])])) > 1e-7 for p in keep):
+            keep.append(q)
+    return np.array(keep)
