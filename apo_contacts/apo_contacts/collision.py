@@ -1,0 +1,131 @@
+"""Collision and penetration depth of the moving part against the fixed parts, vectorized.
+
+The depth of a pose is the deepest vertex of one part inside the other: moving vertices
+inside the union of the fixed parts (distance to the union's boundary, so seams between
+touching fixed parts are not surfaces) and fixed vertices inside the moving polygon
+(distance to its boundary, computed in the body frame). For small penetrations this is the
+distance the part must move back. Crossings with no vertex inside (a thin part straight
+through another) fall back on shapely: the width of the overlap region (short side of its
+minimum rotated rectangle). Touching poses give 0.
+"""
+
+import weakref
+
+import numpy as np
+import shapely
+
+COLLISION_TOL = 1e-6  # m; formats.md: no penetration beyond numerical noise
+AREA_EPS = 1e-14  # m^2; overlap areas below this are touching, not crossing
+
+_CACHE = weakref.WeakKeyDictionary()
+
+
+class _Shapes:
+    """Per-table prepared geometry: fixed union, its boundary segments, the moving polygon."""
+
+    def __init__(self, table):
+        fixed = shapely.union_all([shapely.Polygon(b.polygon) for b in table.scene.fixed])
+        self.fixed = fixed
+        shapely.prepare(fixed)
+        rings = [r for p in shapely.get_parts(fixed) for r in (p.exterior, *p.interiors)]
+        self.f_a, self.f_b = _segments(rings)
+        # Fixed vertices on the union's boundary (seam vertices inside the union are redundant).
+        self.f_pts = np.unique(np.concatenate([np.asarray(r.coords)[:-1] for r in rings]), axis=0)
+        moving = shapely.Polygon(table.mv)
+        self.moving = moving
+        shapely.prepare(moving)
+        self.m_a, self.m_b = _segments([moving.exterior])
+
+
+def _segments(rings):
+    a = np.concatenate([np.asarray(r.coords)[:-1] for r in rings])
+    b = np.concatenate([np.asarray(r.coords)[1:] for r in rings])
+    return a, b
+
+
+def _shapes(table):
+    s = _CACHE.get(table)
+    if s is None:
+        s = _CACHE[table] = _Shapes(table)
+    return s
+
+
+def _distance_to_segments(p, a, b):
+    """Distance (K,) of points p (K, 2) to the nearest of segments a -> b (E, 2)."""
+    if len(p) == 0:
+        return np.zeros(0)
+    d = b - a
+    dd = np.maximum(np.sum(d * d, axis=1), 1e-300)
+    rx = p[:, None, 0] - a[None, :, 0]
+    ry = p[:, None, 1] - a[None, :, 1]
+    t = np.clip((rx * d[:, 0] + ry * d[:, 1]) / dd, 0.0, 1.0)
+    ex = rx - t * d[:, 0]
+    ey = ry - t * d[:, 1]
+    return np.sqrt(np.min(ex * ex + ey * ey, axis=1))
+
+
+def _vertex_depth(shapes, world, body):
+    """Deepest vertex of one part inside the other: world (N, n, 2) moving, body (N, m, 2) fixed."""
+    n = len(world)
+    depth = np.zeros(n)
+    inside = shapely.contains_xy(shapes.fixed, world[..., 0], world[..., 1])
+    k, i = np.nonzero(inside)
+    np.maximum.at(depth, k, _distance_to_segments(world[k, i], shapes.f_a, shapes.f_b))
+    inside = shapely.contains_xy(shapes.moving, body[..., 0], body[..., 1])
+    k, j = np.nonzero(inside)
+    np.maximum.at(depth, k, _distance_to_segments(body[k, j], shapes.m_a, shapes.m_b))
+    return depth
+
+
+def _crossing_depth(shapes, world):
+    """Overlap width (K,) of moving polygons at world vertices (K, n, 2) with the fixed union."""
+    out = np.zeros(len(world))
+    polys = shapely.polygons(world)
+    hit = np.flatnonzero(shapely.intersects(shapes.fixed, polys))
+    if len(hit) == 0:
+        return out
+    inter = shapely.intersection(polys[hit], shapes.fixed)
+    parts, owner = shapely.get_parts(inter, return_index=True)
+    area = shapely.area(parts)
+    big = area > AREA_EPS
+    parts, owner = parts[big], owner[big]
+    if len(parts) == 0:
+        return out
+    rect = shapely.minimum_rotated_rectangle(parts)
+    width = np.zeros(len(parts))
+    ok = shapely.get_num_coordinates(rect) == 5  # a proper rectangle (else degenerate: width 0)
+    if np.any(ok):
+        c = shapely.get_coordinates(rect[ok]).reshape(-1, 5, 2)
+        sides = np.hypot(c[:, 1:3, 0] - c[:, 0:2, 0], c[:, 1:3, 1] - c[:, 0:2, 1])
+        width[ok] = np.min(sides, axis=1)
+    np.maximum.at(out, hit[owner], width)
+    return out
+
+
+def penetration_depth(table, poses):
+    """Penetration depth (N,) in metres of the moving part into the fixed parts (0 if none).
+
+    Parameters
+    ----------
+    table : FeatureTable
+    poses : (N, 3) ndarray, (x [m], y [m], theta [rad])
+    """
+    q = np.atleast_2d(np.asarray(poses, dtype=float))
+    if q.ndim != 2 or q.shape[1] != 3:
+        raise ValueError(f"poses must be (N, 3), got {q.shape}")
+    shapes = _shapes(table)
+    world = table.world_moving_vertices(q)
+    c, s = np.cos(q[:, 2])[:, None], np.sin(q[:, 2])[:, None]
+    rx = shapes.f_pts[None, :, 0] - q[:, 0:1]
+    ry = shapes.f_pts[None, :, 1] - q[:, 1:2]
+    body = np.stack([c * rx + s * ry, -s * rx + c * ry], axis=2)
+    depth = _vertex_depth(shapes, world, body)
+    none = np.flatnonzero(depth == 0.0)
+    if len(none):
+        depth[none] = _crossing_depth(shapes, world[none])
+    return depth
+
+
+def collides(table, poses, tol=COLLISION_TOL):
+    """True (N,) where the moving part penetrates a fixed part deeper than ``tol`` metres."""
+    return penetration_depth(table, poses) > tol
