@@ -18,10 +18,12 @@ def _data_dir(kind):
 
 
 def builtin_names():
-    """Names of the bundled demonstrations (each has a scene and a motion of that name)."""
-    scenes = {p.name[:-5] for p in _data_dir("scenes").iterdir() if p.name.endswith(".json")}
-    motions = {p.name[:-5] for p in _data_dir("motions").iterdir() if p.name.endswith(".json")}
-    return sorted(scenes & motions)
+    """Names of the bundled demonstrations: the motions (each names its scene, or shares its name)."""
+    return sorted(p.name[:-5] for p in _data_dir("motions").iterdir() if p.name.endswith(".json"))
+
+
+def builtin_scene_names():
+    return sorted(p.name[:-5] for p in _data_dir("scenes").iterdir() if p.name.endswith(".json"))
 
 
 def builtin_scene_path(name):
@@ -32,12 +34,24 @@ def builtin_motion_path(name):
     return str(_data_dir("motions") / f"{name}.json")
 
 
+def motion_scene_name(path):
+    """The scene a motion file names ("scene"), else None; unreadable files give None."""
+    try:
+        with open(path, encoding="utf-8") as f:
+            data = json.load(f)
+    except (OSError, json.JSONDecodeError):
+        return None
+    name = data.get("scene") if isinstance(data, dict) else None
+    return name if isinstance(name, str) and name else None
+
+
 def load_builtin(name):
     """(Scene, Motion) of a bundled demonstration; KeyError for an unknown name."""
     if name not in builtin_names():
         raise KeyError(f"no builtin demonstration {name!r} (have: {', '.join(builtin_names())})")
-    scene = load_scene(builtin_scene_path(name))
-    return scene, load_motion(builtin_motion_path(name), FeatureTable(scene))
+    path = builtin_motion_path(name)
+    scene = load_scene(builtin_scene_path(motion_scene_name(path) or name))
+    return scene, load_motion(path, FeatureTable(scene))
 
 
 def atomic_write(path, text):
