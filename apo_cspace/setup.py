@@ -27,6 +27,7 @@ setup(
         "apo.commands": [
             "model = apo_cspace.cli_model:register",
             "plot = apo_cspace.cli_model:register_plot",
+            "generate = apo_cspace.cli_generate:register",
         ],
         "apo.bench": ["model = apo_cspace.bench_model:register"],
     },
