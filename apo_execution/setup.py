@@ -23,8 +23,8 @@ setup(
     description=open("package.xml").read().split("<description>")[1].split("</description>")[0],
     license="Apache-2.0",
     entry_points={
-        "console_scripts": [],
-        "apo.commands": [],
-        "apo.bench": [],
+        "console_scripts": ["executor = apo_execution.executor_node:main"],
+        "apo.commands": ["execute = apo_execution.cli_execute:register"],
+        "apo.bench": ["execution = apo_execution.bench:register"],
     },
 )

@@ -1,0 +1,53 @@
+"""``apo execute``: validate a model's path and run it on the simulated gantry (offline)."""
+
+import os
+
+from apo_contacts.errors import InputError
+from apo_contacts.features import FeatureTable
+from apo_contacts.scene import load_scene
+from apo_execution.config import ExecConfig
+from apo_execution.execute import execute
+from apo_execution.jsonio import write_json_atomic
+from apo_execution.modelio import load_model
+
+N_FRAMES = 6
+
+
+def register(parser):
+    """Run a model's path on the simulated gantry; write the execution result JSON."""
+    parser.add_argument("--scene", required=True, help="scene JSON (formats.md)")
+    parser.add_argument("--model", required=True, help="model JSON written by apo model")
+    parser.add_argument("--output", required=True, help="execution result JSON to write")
+    parser.add_argument("--frames", metavar="DIR", help="write a filmstrip PNG of the run into DIR")
+    parser.add_argument("--mode", choices=("position", "hybrid"), default="position",
+                        help="position control, or hybrid (small force along the contact normals)")
+    parser.add_argument("--speed-scale", type=float, default=1.0, help="fraction of the velocity limits (0, 1]")
+    parser.set_defaults(func=run)
+
+
+def run(args):
+    if not 0 < args.speed_scale <= 1:
+        raise InputError("--speed-scale", None, "must be in (0, 1]")
+    scene = load_scene(args.scene)
+    table = FeatureTable(scene)
+    path = load_model(args.model, table)
+    out_dir = os.path.dirname(os.path.abspath(args.output))
+    if not os.path.isdir(out_dir):
+        raise InputError(args.output, None, "output folder does not exist")
+    cfg = ExecConfig(mode=args.mode, speed_scale=args.speed_scale)
+    result, frames = execute(scene, path, cfg, frame_times=N_FRAMES if args.frames else 0)
+    if args.frames and frames:
+        from apo_execution.render import write_filmstrip
+
+        os.makedirs(args.frames, exist_ok=True)
+        png = os.path.join(args.frames, "filmstrip.png")
+        write_filmstrip(frames, png, f"{scene.name}: {'success' if result['success'] else 'failure'}")
+        result["frames"] = png
+    write_json_atomic(args.output, result)
+    if result["refused"]:
+        raise InputError(args.model, result["reason"].split(":")[0], "refused: " + result["reason"].split(": ", 1)[-1])
+    status = "success" if result["success"] else ("jammed" if result["jammed"] else "failed")
+    e = result["final_error"]
+    print(f"{status}: final error {1e3 * e['position_m']:.3f} mm, {e['theta_rad']:.4f} rad; "
+          f"peak contact force {result['peak_contact_force_n']:.2f} N; {result['duration_s']:.2f} s -> {args.output}")
+    return 0 if result["success"] else 1

@@ -1,0 +1,88 @@
+"""Executor settings: gantry limits, physics settings, tolerances (SI units, named fields).
+
+Physics choice (../shared/notes/perf-anchors.md section 4, re-measured by ``apo bench
+execution``): a 1 kHz step with 50 N / 2 N m motor caps keeps the worst transient
+penetration near 0.01 mm at a 0.25 mm-per-side slot, far below the smallest clearance
+(0.1 mm per side); at 240 Hz with 500 N it reaches 0.8 mm and parts tunnel. Collision
+shapes are convex meshes with zero collision margin (pybullet's boxes round every edge
+with a 1 mm margin, which fakes contact 0.4 mm early at a corner).
+"""
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class GantryLimits:
+    """Joint limits of the x-y-theta gantry (m, rad) and its velocity/acceleration limits."""
+
+    lower: tuple = (-0.3, -0.3, -math.pi)
+    upper: tuple = (0.3, 0.3, math.pi)
+    max_velocity: tuple = (0.05, 0.05, 0.5)  # m/s, m/s, rad/s
+    max_acceleration: tuple = (0.5, 0.5, 5.0)  # m/s^2, m/s^2, rad/s^2
+    max_force: tuple = (50.0, 50.0, 2.0)  # N, N, N m (motor caps)
+
+    def arrays(self):
+        return {k: np.asarray(getattr(self, k), dtype=float) for k in
+                ("lower", "upper", "max_velocity", "max_acceleration", "max_force")}
+
+
+@dataclass(frozen=True)
+class SimSettings:
+    """Physics settings of the pybullet world."""
+
+    time_step_s: float = 1e-3
+    solver_iterations: int = 50
+    friction: float = 0.5
+    collision_margin_m: float = 0.0
+    link_mass_kg: float = 0.5
+    link_inertia_kg_m2: float = 1e-4
+    position_gain: float = 0.1  # pybullet POSITION_CONTROL gains, in [0, 1]
+    velocity_gain: float = 1.0
+    peg_z_gap_m: float = 0.001  # the peg floats this far above the table and below the top
+    peg_mass_kg: float = 0.05
+    grip_force_n: float = 5000.0  # max force of the weld between wrist and peg (rigid grip)
+
+
+@dataclass(frozen=True)
+class Tolerances:
+    """Validation and success tolerances."""
+
+    goal_position_m: float = 5e-4
+    goal_theta_rad: float = 0.01
+    max_penetration_m: float = 5e-5  # validation: deepest allowed overlap of a path sample
+    max_step_m: float = 5e-3  # validation: largest gap between consecutive path samples
+    max_step_rad: float = 0.1
+    segment_gap_m: float = 1e-5  # validation: |end[k] - start[k+1]| (position, rho-weighted)
+    jam_error_m: float = 1e-3  # tracking error that counts as stuck ...
+    jam_theta_rad: float = 0.03
+    jam_time_s: float = 0.3  # ... when it lasts this long
+    settle_s: float = 0.3  # hold time after the trajectory ends
+
+
+@dataclass(frozen=True)
+class HybridSettings:
+    """Force-reference mode: small force along each contact normal, impedance elsewhere."""
+
+    normal_force_n: float = 1.0
+    stiffness_n_m: float = 20000.0  # tangent (and free-space) stiffness
+    normal_stiffness_n_m: float = 2000.0  # weak spring along the contact normals
+    damping_ratio: float = 1.0
+
+
+@dataclass(frozen=True)
+class ExecConfig:
+    """Everything the executor needs besides the scene and the path."""
+
+    limits: GantryLimits = field(default_factory=GantryLimits)
+    sim: SimSettings = field(default_factory=SimSettings)
+    tol: Tolerances = field(default_factory=Tolerances)
+    hybrid: HybridSettings = field(default_factory=HybridSettings)
+    mode: str = "position"  # or "hybrid"
+    speed_scale: float = 1.0  # fraction of the velocity limits the time parametrisation uses
+    record_rate_hz: float = 50.0
+
+    def with_(self, **kw):
+        return replace(self, **kw)

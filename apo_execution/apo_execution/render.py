@@ -1,0 +1,53 @@
+"""Pictures of an execution: TinyRenderer frames and a Fig. 15-like filmstrip PNG."""
+
+import os
+import tempfile
+
+import numpy as np
+import pybullet
+
+CAMERA_DISTANCE_M = 0.28
+CAMERA_PITCH_DEG = -60.0
+CAMERA_YAW_DEG = 0.0
+
+
+def render_rgb(sim, width=320, height=240):
+    """RGB (h, w, 3) uint8 of sim, looking at the fixed parts' centre from above."""
+    pts = np.vstack([b.polygon for b in sim.scene.fixed])
+    centre = [float(pts[:, 0].mean()), float(0.5 * (pts[:, 1].min() + pts[:, 1].max())), 0.0]
+    view = sim.bc.computeViewMatrixFromYawPitchRoll(centre, CAMERA_DISTANCE_M, CAMERA_YAW_DEG,
+                                                    CAMERA_PITCH_DEG, 0.0, 2)
+    proj = sim.bc.computeProjectionMatrixFOV(45.0, width / height, 0.01, 2.0)
+    _, _, rgba, _, _ = sim.bc.getCameraImage(width, height, view, proj, renderer=pybullet.ER_TINY_RENDERER,
+                                             flags=pybullet.ER_NO_SEGMENTATION_MASK)
+    return np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3]
+
+
+def write_filmstrip(frames, path, title=""):
+    """Write frames [(t, rgb)] side by side as one PNG (atomic); returns the path."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    n = len(frames)
+    fig, axes = plt.subplots(1, n, figsize=(2.4 * n, 2.2), squeeze=False)
+    for ax, (t, img) in zip(axes[0], frames, strict=True):
+        ax.imshow(img)
+        ax.set_title(f"t = {t:.2f} s", fontsize=8)
+        ax.axis("off")
+    if title:
+        fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    folder = os.path.dirname(os.path.abspath(path))
+    os.makedirs(folder, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(suffix=".png", dir=folder)
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=100)
+        os.replace(tmp, path)
+    finally:
+        plt.close(fig)
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return path

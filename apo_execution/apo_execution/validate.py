@@ -1,0 +1,75 @@
+"""Validation of a path before any motion: limits, continuity, penetration, timing.
+
+``validate(scene, path, config)`` returns ``(trajectory, None)`` when the robot may move,
+or ``(None, Refusal)`` naming the field and the reason. The robot never moves otherwise.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from apo_contacts.features import FeatureTable
+from apo_execution.geometry import penetration_depth
+from apo_execution.trajectory import parametrize
+
+LIMIT_SLACK = 1e-6  # relative slack on velocity/acceleration checks (float rounding)
+
+
+@dataclass(frozen=True)
+class Refusal:
+    """Why a path was refused: ``where`` (field, e.g. "path[12]") and ``reason`` (one line)."""
+
+    where: str
+    reason: str
+
+    def __str__(self):
+        return f"{self.where}: {self.reason}"
+
+
+def validate(scene, path, config, table=None):
+    """Check an ExecPath; returns (Trajectory, None) or (None, Refusal)."""
+    table = table or FeatureTable(scene)
+    q = path.q
+    lim = config.limits.arrays()
+    tol = config.tol
+    if not np.all(np.isfinite(q)):
+        i = int(np.flatnonzero(~np.all(np.isfinite(q), axis=1))[0])
+        return None, Refusal(f"path[{i}]", "not a finite configuration")
+    names = ("x", "y", "theta")
+    for j in range(3):
+        out = np.flatnonzero((q[:, j] < lim["lower"][j]) | (q[:, j] > lim["upper"][j]))
+        if len(out):
+            i = int(out[0])
+            return None, Refusal(f"path[{i}]", f"{names[j]} = {q[i, j]:.4f} outside the joint limits "
+                                             f"[{lim['lower'][j]:.4f}, {lim['upper'][j]:.4f}]")
+    step = np.abs(np.diff(q, axis=0))
+    jump = np.flatnonzero((np.hypot(step[:, 0], step[:, 1]) > tol.max_step_m) | (step[:, 2] > tol.max_step_rad))
+    if len(jump):
+        i = int(jump[0]) + 1
+        return None, Refusal(f"path[{i}]", f"discontinuous: jumps {1e3 * np.hypot(*step[i - 1, :2]):.2f} mm, "
+                                         f"{np.degrees(step[i - 1, 2]):.2f} deg from the previous sample")
+    rho = table.m_radius
+    for k in range(len(path.segments) - 1):
+        a, b = path.segments[k].end, path.segments[k + 1].start
+        gap = float(np.sqrt(np.sum((a[:2] - b[:2]) ** 2) + (rho * (a[2] - b[2])) ** 2))
+        if gap > tol.segment_gap_m:
+            return None, Refusal(f"segments[{k + 1}].start", f"does not meet segments[{k}].end "
+                                                           f"(gap {1e3 * gap:.3f} mm)")
+    mids = 0.5 * (q[1:] + q[:-1])
+    depth = penetration_depth(table, np.vstack([q, mids]))
+    worst = int(np.argmax(depth))
+    if depth[worst] > tol.max_penetration_m:
+        where = f"path[{worst}]" if worst < len(q) else f"path[{worst - len(q)}..{worst - len(q) + 1}]"
+        return None, Refusal(where, f"penetrates a fixed part by {1e3 * depth[worst]:.3f} mm "
+                                    f"(tolerance {1e3 * tol.max_penetration_m:.3f} mm)")
+    traj = parametrize(q, lim["max_velocity"], lim["max_acceleration"], config.speed_scale)
+    vmax = lim["max_velocity"] * (1 + LIMIT_SLACK)
+    amax = lim["max_acceleration"] * (1 + LIMIT_SLACK)
+    if np.any(np.abs(traj.v) > vmax):
+        return None, Refusal("path", "velocity limit exceeded after time parametrisation")
+    acc = np.abs(traj.accelerations())
+    if np.any(acc > amax):
+        i = int(np.argmax(np.max(acc / amax, axis=1)))
+        return None, Refusal(f"path[{int(traj.index[i])}]",
+                             "acceleration limit exceeded after time parametrisation (path too jagged)")
+    return traj, None
