@@ -23,7 +23,10 @@ setup(
     description=open("package.xml").read().split("<description>")[1].split("</description>")[0],
     license="Apache-2.0",
     entry_points={
-        "console_scripts": ["apo = apo_contacts.cli:main"],
+        "console_scripts": [
+            "apo = apo_contacts.cli:main",
+            "contact_detector = apo_contacts.contact_detector_node:main",
+        ],
         "apo.commands": ["bench = apo_contacts.cli_bench:register"],
         "apo.bench": [],
     },

@@ -24,7 +24,9 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [],
-        "apo.commands": [],
+        "apo.commands": [
+            "bag = apo_msgs_py.cli_bag:register",
+        ],
         "apo.bench": [],
     },
 )

@@ -92,6 +92,8 @@ MODEL_PATH = _t("model/path", "nav_msgs/msg/Path", LATCHED, "modeled path (x, y,
 MODEL_SEGMENTS = _t("model/segments", "diagnostic_msgs/msg/DiagnosticArray", LATCHED,
                     "segments so far / final (mapping apo.segments/1, see convert.py)")
 MODEL_JSON = _t("model/json", "std_msgs/msg/String", LATCHED, "the final model JSON of formats.md")
+GROUND_TRUTH_CONTACTS = _t("ground_truth/contacts", "diagnostic_msgs/msg/DiagnosticArray", STREAM,
+                           "true reduced contact set per frame (apo.contact_set/1), from the generator")
 DEMO_END = _t("demo/end", "std_msgs/msg/Empty", STREAM, "end of the demonstration")
 GANTRY_TRAJECTORY = _t("gantry/joint_trajectory", "trajectory_msgs/msg/JointTrajectory", STREAM,
                        "gantry command, joints gantry_x, gantry_y, gantry_theta")
@@ -125,7 +127,7 @@ def tracker_pose(part):
 
 FIXED = (STEREO_LEFT_IMAGE, STEREO_RIGHT_IMAGE, STEREO_LEFT_INFO, STEREO_RIGHT_INFO, TRACKER_QUALITY,
          SCENE, CONTACTS, CONTACTS_MARKERS, MODEL_MARKERS, MODEL_PATH, MODEL_SEGMENTS, MODEL_JSON,
-         DEMO_END, GANTRY_TRAJECTORY, GANTRY_JOINT_STATES, EXECUTOR_STATUS, EXECUTOR_STOP, CLOCK_TOPIC)
+         GROUND_TRUTH_CONTACTS, DEMO_END, GANTRY_TRAJECTORY, GANTRY_JOINT_STATES, EXECUTOR_STATUS, EXECUTOR_STOP, CLOCK_TOPIC)
 
 
 def lookup(name):

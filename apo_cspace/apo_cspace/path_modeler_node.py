@@ -1,0 +1,162 @@
+"""``path_modeler`` node: per-observation contact sets -> segmentation while the demonstration
+runs, and the full model at its end.
+
+Subscribes ``scene`` (or parameter ``scene_file``), ``contacts`` (each carries its pose) and
+``demo/end``. Publishes ``model/segments`` after every observation (segments so far) and, when
+the demonstration ends (``demo/end`` then ``end_grace_s`` without a new observation, or
+``quiet_period_s`` without any), the model of apo_cspace.model.build_model, latched: ``model/json``
+(formats.md), ``model/segments`` (final), ``model/path`` and ``model/markers``.
+
+Segments so far are apo_cspace.model.IncrementalModeler's provisional runs; its finish() is
+build_model on the same observations, so the final model equals ``apo model`` offline.
+"""
+
+import time
+
+import numpy as np
+
+from apo_contacts.contacts import format_contact_set
+from apo_contacts.errors import InputError
+from apo_contacts.scene import load_scene, scene_from_json
+from apo_cspace import model as core
+
+STEP_S = 0.005  # steady-clock check period of the end/quiet timers
+
+
+def make_node():
+    from rclpy.clock import Clock, ClockType
+    from rclpy.node import Node
+
+    from apo_msgs_py import convert as cv
+    from apo_msgs_py import markers, topics
+    from apo_msgs_py.node_util import declare, publisher, subscribe
+
+    class PathModeler(Node):
+        def __init__(self):
+            super().__init__("path_modeler")
+            self.scene_file = declare(self, "scene_file", "", "scene JSON file; empty: take the `scene` topic")
+            self.sigma_m = declare(self, "sigma_m", 0.0, "observation noise [m]; 0: scene ve tolerance / 2.5")
+            self.end_grace_s = declare(self, "end_grace_s", 0.02,
+                                       "after demo/end, finish once no observation came for this long [s]")
+            self.quiet_period_s = declare(self, "quiet_period_s", 2.0,
+                                          "finish when no observation came for this long [s]; 0: never")
+            if self.sigma_m < 0 or self.end_grace_s < 0 or self.quiet_period_s < 0:
+                raise InputError("parameters", None, "sigma_m, end_grace_s and quiet_period_s must be >= 0")
+            self.scene = None
+            self.pending = []
+            self.reset()
+            self.pub_json = publisher(self, topics.MODEL_JSON)
+            self.pub_segments = publisher(self, topics.MODEL_SEGMENTS)
+            self.pub_path = publisher(self, topics.MODEL_PATH)
+            self.pub_markers = publisher(self, topics.MODEL_MARKERS)
+            self.sub_contacts = subscribe(self, topics.CONTACTS, self.on_contacts)
+            self.sub_end = subscribe(self, topics.DEMO_END, self.on_end)
+            if self.scene_file:
+                self.set_scene(load_scene(self.scene_file))
+            else:
+                self.sub_scene = subscribe(self, topics.SCENE, self.on_scene)
+            self.timer = self.create_timer(STEP_S, self.on_timer, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+        def reset(self):
+            self.t, self.poses, self.sets = [], [], []
+            self.end_at = None  # steady time demo/end arrived
+            self.last_obs = None  # steady time of the latest observation
+            self.incremental = None
+
+        def set_scene(self, scene):
+            self.scene = scene
+            self.params = core.ModelParams.for_scene(scene, self.sigma_m or None)
+            self.get_logger().info(f"scene {scene.name!r}; modeling observations from `contacts`")
+            for msg in self.pending:
+                self.on_contacts(msg)
+            self.pending.clear()
+
+        def on_scene(self, msg):
+            try:
+                scene = scene_from_json(cv.json_from_msg(msg), source="topic scene")
+            except (cv.MappingError, InputError) as e:
+                self.get_logger().error(f"bad scene on `scene`: {e}")
+                return
+            if self.scene is None or scene.to_json() != self.scene.to_json():
+                self.set_scene(scene)
+
+        def on_contacts(self, msg):
+            if self.scene is None:
+                self.pending.append(msg)
+                return
+            try:
+                obs = cv.contact_set_from_msg(msg)
+            except cv.MappingError as e:
+                self.get_logger().error(f"bad message on `contacts`: {e}")
+                return
+            if self.t and (obs["index"] == 0 or obs["t"] < self.t[-1]):
+                self.get_logger().warning(f"new demonstration after {len(self.t)} observations without an end")
+                self.finish()
+            self.t.append(obs["t"])
+            self.poses.append(obs["pose"])
+            self.sets.append(obs["contacts"])
+            self.last_obs = time.monotonic()
+            self.publish_segments_so_far(obs["t"])
+
+        def publish_segments_so_far(self, stamp):
+            if self.incremental is None:
+                self.incremental = core.IncrementalModeler(self.scene, self.params)
+            try:
+                update = self.incremental.add(self.t[-1], self.poses[-1])
+            except ValueError as e:
+                self.get_logger().error(f"observation {len(self.t) - 1} not modeled: {e}")
+                self.t.pop(), self.poses.pop(), self.sets.pop()
+                return
+            segs = [self.segment_dict(state, a, b) for state, a, b in update.runs]
+            self.pub_segments.publish(cv.segments_to_msg(stamp, segs, self.scene.name, False, len(self.t)))
+
+        def segment_dict(self, state, first, last):
+            """A provisional segment: its contact set, observations and feature class."""
+            seg = {"contacts": [c.to_json() for c in sorted(state)], "observations": [first, last]}
+            feature = self.incremental.features.get(state) if state else None
+            seg["feature"], seg["dimension"] = (feature.kind, int(feature.dimension)) if feature else ("free", 3)
+            return seg
+
+        def on_end(self, _msg):
+            self.end_at = time.monotonic()
+
+        def on_timer(self):
+            if not self.t:
+                self.end_at = None if self.end_at and time.monotonic() - self.end_at > 10.0 else self.end_at
+                return
+            now = time.monotonic()
+            quiet = now - self.last_obs
+            if self.end_at is not None and now - self.end_at >= self.end_grace_s and quiet >= self.end_grace_s:
+                self.finish()
+            elif self.quiet_period_s and quiet >= self.quiet_period_s:
+                self.get_logger().info(f"no observation for {self.quiet_period_s} s: modeling what came")
+                self.finish()
+
+        def finish(self):
+            t, incremental = np.array(self.t), self.incremental
+            self.reset()
+            clock = time.perf_counter()
+            model = incremental.finish()  # = build_model(scene, t, poses, params)
+            data = model.to_json()
+            stamp = float(t[-1])
+            self.pub_json.publish(cv.json_to_msg(data))
+            self.pub_segments.publish(cv.segments_to_msg(stamp, data["segments"], self.scene.name, True, len(t)))
+            self.pub_path.publish(cv.path_to_msg(data["path"], stamp=stamp))
+            self.pub_markers.publish(markers.model_markers(self.scene, stamp, data))
+            self.get_logger().info(f"model of {len(t)} observations: {len(model.segments)} segments "
+                                   f"({1e3 * (time.perf_counter() - clock):.1f} ms)")
+            for k, s in enumerate(data["segments"]):
+                self.get_logger().info(f"  s{k}: {s['feature']} obs {s['observations'][0]}-{s['observations'][1]} "
+                                       f"{format_contact_set(core.contacts_from_json(s['contacts']))}")
+
+    return PathModeler()
+
+
+def main(args=None):
+    from apo_msgs_py.node_util import run
+
+    return run(make_node, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

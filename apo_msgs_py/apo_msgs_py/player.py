@@ -1,0 +1,90 @@
+"""Replay a bag onto the graph (like ``ros2 bag play``): timed by log time, /clock, rate, loop."""
+
+import time
+
+from apo_msgs_py import bag as bagio
+from apo_msgs_py import topics
+
+CLOCK_HZ_DEFAULT = 100.0
+
+
+class Player:
+    """Publishes a bag's messages from ``node`` with their recorded QoS.
+
+    topic_names : subset to play (None: all); clock_hz : publish /clock (0: never), also
+    stamped with each message's log time just before it goes out.
+    """
+
+    def __init__(self, node, path, topic_names=None, rate=1.0, clock_hz=0.0, log=print):
+        from rosgraph_msgs.msg import Clock
+
+        if not rate > 0:
+            raise ValueError("rate must be positive")
+        self.node, self.rate, self.clock_hz, self.log = node, rate, clock_hz, log
+        self.path = path
+        self.reader = bagio.BagReader(path)
+        self.info = self.reader.info()  # scan once: topics, types, damage
+        names = {t.name for t in self.info["topics"]}
+        if topic_names:
+            missing = sorted(set(topic_names) - names)
+            if missing:
+                raise bagio.BagError(path, f"no topic {', '.join(missing)} in the bag (has {', '.join(sorted(names))})")
+        self.topic_names = list(topic_names) if topic_names else sorted(names)
+        self.pubs = {}
+        for t in self.info["topics"]:
+            if t.name not in self.topic_names:
+                continue
+            try:
+                cls = topics.msg_class(t.type)
+            except ValueError:
+                raise bagio.BagError(path, f"topic {t.name}: unknown message type {t.type!r}") from None
+            qos = bagio.rclpy_qos(t.qos[0]) if t.qos else topics.lookup(t.name).qos_profile() if topics.lookup(
+                t.name) else topics.qos_profile(topics.STREAM)
+            self.pubs[t.name] = node.create_publisher(cls, t.name, qos)
+        self.clock_pub = node.create_publisher(Clock, "/clock", topics.qos_profile(topics.CLOCK)) if clock_hz else None
+        self._clock_msg = Clock
+        self.played = 0
+
+    def _clock(self, t_ns):
+        if self.clock_pub is not None:
+            msg = self._clock_msg()
+            msg.clock.sec, msg.clock.nanosec = divmod(int(t_ns), 1_000_000_000)
+            self.clock_pub.publish(msg)
+
+    def play_once(self, stop=lambda: False):
+        """Play the bag once; returns the number of messages published (stops early if ``stop()``)."""
+        start_ns = self.info["start_ns"]
+        wall0 = time.monotonic()
+        n = 0
+        next_clock = 0.0
+        period = 1.0 / self.clock_hz if self.clock_hz else None
+        for topic, _, t_ns, raw in self.reader.messages(self.topic_names):
+            due = wall0 + (t_ns - start_ns) * 1e-9 / self.rate
+            while True:
+                now = time.monotonic()
+                if stop():
+                    return n
+                if period and now >= next_clock:
+                    self._clock(start_ns + (now - wall0) * self.rate * 1e9 if now < due else t_ns)
+                    next_clock = now + period
+                if now >= due:
+                    break
+                time.sleep(min(due - now, period or 0.05, 0.05))
+            self._clock(t_ns)
+            self.pubs[topic].publish(bytes(raw))
+            n += 1
+        self.played += n
+        if self.reader.damage:
+            raise bagio.BagError(self.path, f"{self.reader.damage}; played the {n} messages before it")
+        return n
+
+
+def wait_for_subscribers(node, names, timeout_s, stop=lambda: False):
+    """Wait until each topic in ``names`` has a subscriber on the graph; returns the missing ones."""
+    end = time.monotonic() + timeout_s
+    missing = list(names)
+    while missing and time.monotonic() < end and not stop():
+        missing = [n for n in names if node.count_subscribers(n) == 0]
+        if missing:
+            time.sleep(0.02)
+    return missing
