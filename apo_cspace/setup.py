@@ -23,7 +23,7 @@ setup(
     description=open("package.xml").read().split("<description>")[1].split("</description>")[0],
     license="Apache-2.0",
     entry_points={
-        "console_scripts": [],
+        "console_scripts": ["path_modeler = apo_cspace.path_modeler_node:main"],
         "apo.commands": [
             "model = apo_cspace.cli_model:register",
             "plot = apo_cspace.cli_model:register_plot",
