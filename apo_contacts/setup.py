@@ -28,6 +28,6 @@ setup(
             "contact_detector = apo_contacts.contact_detector_node:main",
         ],
         "apo.commands": ["bench = apo_contacts.cli_bench:register"],
-        "apo.bench": [],
+        "apo.bench": ["contacts = apo_contacts.bench_contacts:register"],
     },
 )

@@ -23,7 +23,7 @@ import numpy as np
 from apo_contacts.contacts import Contact, reduce_contacts
 
 OVERLAP_MIN = 1e-9  # m; an ee overlap must be longer than this (a numerical zero) to count
-CHUNK_ELEMENTS = 1 << 16  # pose chunk size so the (poses, features, features) arrays stay in cache
+CHUNK_ELEMENTS = 1 << 18  # pose chunk size so the (poses, features, features) arrays stay in cache
 
 _CACHE = weakref.WeakKeyDictionary()
 
@@ -66,19 +66,11 @@ class _Geometry:
         self.f_out = t.f_dir[self.f_out_edge]
         self.f_in = -t.f_dir[self.f_in_edge]
 
+        # Line offsets n.P of every fixed edge (for the moving vertex / fixed line distances).
+        self.f_np = np.sum(t.f_normal * t.fv[t.f_start], axis=1)
         # ve: convex moving vertices x non-seam fixed edges.
-        self.ve_v = np.flatnonzero(t.m_convex)
+        self.ve_ok = t.m_convex[:, None] & ~t.fe_seam[None, :]
         self.fe = np.flatnonzero(~t.fe_seam)
-        p = t.fv[t.f_start[self.fe]]
-        self.fe_n = t.f_normal[self.fe]
-        self.fe_d = t.f_dir[self.fe]
-        self.fe_len = t.f_len[self.fe]
-        self.fe_p = p
-        self.fe_np = np.sum(self.fe_n * p, axis=1)
-        self.fe_dp = np.sum(self.fe_d * p, axis=1)
-        # n_f . R(theta) d for the edges leaving each ve vertex: (nv, Kf) coefficient pairs.
-        self.ve_out = _rot_coeffs(self.m_out[self.ve_v], self.fe_n)
-        self.ve_in = _rot_coeffs(self.m_in[self.ve_v], self.fe_n)
 
         # ev: all moving edges x convex non-seam fixed vertices (moving-edge quantities in the body frame).
         self.ev_b = np.flatnonzero(t.fv_convex & ~t.fv_seam)
@@ -88,27 +80,25 @@ class _Geometry:
         self.ev_out = _rot_coeffs(t.m_normal, self.f_out[self.ev_b])
         self.ev_in = _rot_coeffs(t.m_normal, self.f_in[self.ev_b])
 
-        # vv: all moving vertices x non-seam fixed vertices.
-        self.vv_b = np.flatnonzero(~t.fv_seam)
-
         # ee: all moving edges x non-seam fixed edges; 1 + n1.n2 = 1 + c C + s S.
-        self.ee = _rot_coeffs(t.m_normal, self.fe_n)
+        self.ee = _rot_coeffs(t.m_normal, t.f_normal[self.fe])
 
-        self.names = {
-            "ve": (t.mv_names, [t.fe_names[j] for j in self.fe]),
+        # Every possible contact once, as a flat object array; a hit (kind, i, j) is the code
+        # offset[kind] + i * width[kind] + j, and rank[code] its position in sorted order.
+        names = {
+            "ve": (t.mv_names, t.fe_names),
             "ev": (t.me_names, t.fv_names),
             "vv": (t.mv_names, t.fv_names),
-            "ee": (t.me_names, [t.fe_names[j] for j in self.fe]),
+            "ee": (t.me_names, t.fe_names),
         }
-        self.contacts = {}
-
-    def contact(self, kind, i, j):
-        key = (kind, i, j)
-        c = self.contacts.get(key)
-        if c is None:
-            mov, fix = self.names[kind]
-            c = self.contacts[key] = Contact(kind, mov[i], fix[j])
-        return c
+        flat, self.offset, self.width = [], {}, {}
+        for kind, (mov, fix) in names.items():
+            self.offset[kind], self.width[kind] = len(flat), len(fix)
+            flat.extend(Contact(kind, a, b) for a in mov for b in fix)
+        self.flat = np.empty(len(flat), dtype=object)
+        self.flat[:] = flat
+        self.rank = np.empty(len(flat), dtype=np.int64)
+        self.rank[sorted(range(len(flat)), key=flat.__getitem__)] = np.arange(len(flat))
 
 
 def _geometry(table):
@@ -124,15 +114,32 @@ def _applicable(c, s, coeffs, idx, thr):
     return c * cc[idx] + s * ss[idx] >= thr
 
 
-def _hits_ve(t, g, V, c, s, tol, slack, thr):
-    Vv = V[:, g.ve_v, :]
-    d = Vv @ g.fe_n.T - g.fe_np
-    k, i, j = np.nonzero(np.abs(d) < tol.ve)
-    p = np.sum(Vv[k, i] * g.fe_d[j], axis=1) - g.fe_dp[j]
+def _nonzero(mask):
+    """np.nonzero of an n-d mask, via flatnonzero (much faster for sparse 3-d masks)."""
+    return np.unravel_index(np.flatnonzero(mask), mask.shape)
+
+
+def _dot(a, b):
+    return a[:, 0] * b[:, 0] + a[:, 1] * b[:, 1]
+
+
+def _line_distances(t, g, V):
+    """Signed distances (N, n, K) of every moving vertex to every fixed edge line (> 0 outside)."""
+    d = V @ t.f_normal.T
+    d -= g.f_np
+    return d
+
+
+def _hits_ve(t, g, V, absD, c, s, tol, slack, thr):
+    k, i, e = _nonzero(absD < tol.ve)
+    keep = g.ve_ok[i, e]
+    k, i, e = k[keep], i[keep], e[keep]
+    p = _dot(V[k, i] - t.fv[t.f_start[e]], t.f_dir[e])
+    ok = (p >= -slack) & (p <= t.f_len[e] + slack)
+    k, i, e = k[ok], i[ok], e[ok]
     ck, sk = c[k], s[k]
-    ok = (p >= -slack) & (p <= g.fe_len[j] + slack)
-    ok &= _applicable(ck, sk, g.ve_out, (i, j), thr) & _applicable(ck, sk, g.ve_in, (i, j), thr)
-    return k[ok], g.ve_v[i[ok]], j[ok]
+    ok = _ve_app(t, g, ck, sk, i, e, thr)
+    return k[ok], i[ok], e[ok]
 
 
 def _hits_ev(t, g, poses, c, s, tol, slack, thr):
@@ -140,12 +147,14 @@ def _hits_ev(t, g, poses, c, s, tol, slack, thr):
     rx = b[None, :, 0] - poses[:, 0:1]
     ry = b[None, :, 1] - poses[:, 1:2]
     bb = np.stack([c[:, None] * rx + s[:, None] * ry, -s[:, None] * rx + c[:, None] * ry], axis=2)  # body frame
-    d = bb @ t.m_normal.T - g.me_na  # (N, Kb, E)
-    k, jb, i = np.nonzero(np.abs(d) < tol.ve)
-    p = np.sum(bb[k, jb] * t.m_dir[i], axis=1) - g.me_da[i]
-    ck, sk = c[k], s[k]
+    d = bb @ t.m_normal.T
+    d -= g.me_na  # (N, Kb, E)
+    k, jb, i = _nonzero(np.abs(d) < tol.ve)
+    p = _dot(bb[k, jb], t.m_dir[i]) - g.me_da[i]
     ok = (p >= -slack) & (p <= t.m_len[i] + slack)
-    ok &= _applicable(ck, sk, g.ev_out, (i, jb), thr) & _applicable(ck, sk, g.ev_in, (i, jb), thr)
+    k, jb, i = k[ok], jb[ok], i[ok]
+    ck, sk = c[k], s[k]
+    ok = _applicable(ck, sk, g.ev_out, (i, jb), thr) & _applicable(ck, sk, g.ev_in, (i, jb), thr)
     return k[ok], i[ok], g.ev_b[jb[ok]]
 
 
@@ -154,7 +163,7 @@ def _ve_app(t, g, c, s, vi, fe, thr):
     n = t.f_normal[fe]
     ok = np.ones(len(vi), dtype=bool)
     for u in (g.m_out[vi], g.m_in[vi]):
-        ok &= c * np.sum(u * n, axis=1) + s * _cross(u, n) >= thr
+        ok &= c * _dot(u, n) + s * _cross(u, n) >= thr
     return ok
 
 
@@ -163,16 +172,20 @@ def _ev_app(t, g, c, s, me, fv, thr):
     u = t.m_normal[me]
     ok = np.ones(len(me), dtype=bool)
     for w in (g.f_out[fv], g.f_in[fv]):
-        ok &= c * np.sum(u * w, axis=1) + s * _cross(u, w) >= thr
+        ok &= c * _dot(u, w) + s * _cross(u, w) >= thr
     return ok
 
 
-def _hits_vv(t, g, V, c, s, tol, thr):
-    b = t.fv[g.vv_b]
-    dx = V[:, :, None, 0] - b[None, None, :, 0]
-    dy = V[:, :, None, 1] - b[None, None, :, 1]
-    k, i, jb = np.nonzero(dx * dx + dy * dy < tol.vv * tol.vv)
-    j = g.vv_b[jb]
+def _hits_vv(t, g, V, absD, c, s, tol, thr):
+    # A vertex within tol.vv of a fixed vertex is within tol.vv of its outgoing edge's line:
+    # candidates come from that band (each fixed vertex once, as its outgoing edge's start).
+    k, i, e = _nonzero(absD < tol.vv)
+    j = t.f_start[e]
+    keep = ~t.fv_seam[j]
+    k, i, j = k[keep], i[keep], j[keep]
+    r = V[k, i] - t.fv[j]
+    keep = _dot(r, r) < tol.vv * tol.vv
+    k, i, j = k[keep], i[keep], j[keep]
     ck, sk = c[k], s[k]
     # The cones at the two vertices must not overlap. Convex-convex: some edge of one
     # separates the other's cone. Reflex vertex: the other cone fits in its (convex) outside.
@@ -189,22 +202,26 @@ def _hits_vv(t, g, V, c, s, tol, thr):
     return k[ok], i[ok], j[ok]
 
 
-def _hits_ee(t, g, V, c, s, tol, min_overlap):
+def _hits_ee(t, g, V, D, c, s, tol, min_overlap):
     cc, ss = g.ee
-    a = 1.0 + c[:, None, None] * cc + s[:, None, None] * ss
-    k, i, jf = np.nonzero(a < tol.ee_angle)
-    v0 = V[k, t.m_start[i]] - g.fe_p[jf]
-    v1 = V[k, t.m_end[i]] - g.fe_p[jf]
-    e, n = g.fe_d[jf], g.fe_n[jf]
-    s0, s1 = np.sum(v0 * e, axis=1), np.sum(v1 * e, axis=1)
-    d0, d1 = np.sum(v0 * n, axis=1), np.sum(v1 * n, axis=1)
+    a = np.multiply(c[:, None, None], cc)
+    a += np.multiply(s[:, None, None], ss)
+    k, i, jf = _nonzero(a < tol.ee_angle - 1.0)
+    e = g.fe[jf]
+    # The offset mid-overlap lies between the end vertices' line distances: prefilter on them.
+    d0, d1 = D[k, t.m_start[i], e], D[k, t.m_end[i], e]
+    keep = (np.minimum(d0, d1) < tol.ee_offset) & (np.maximum(d0, d1) > -tol.ee_offset)
+    k, i, e, d0, d1 = k[keep], i[keep], e[keep], d0[keep], d1[keep]
+    p = t.fv[t.f_start[e]]
+    s0 = _dot(V[k, t.m_start[i]] - p, t.f_dir[e])
+    s1 = _dot(V[k, t.m_end[i]] - p, t.f_dir[e])
     lo = np.maximum(0.0, np.minimum(s0, s1))
-    hi = np.minimum(g.fe_len[jf], np.maximum(s0, s1))
+    hi = np.minimum(t.f_len[e], np.maximum(s0, s1))
     mid = 0.5 * (lo + hi)
     span = s1 - s0  # about -L_m for anti-parallel edges, never 0
     offset = d0 + (d1 - d0) * (mid - s0) / span
     ok = (hi - lo > min_overlap) & (np.abs(offset) < tol.ee_offset)
-    return k[ok], i[ok], jf[ok]
+    return k[ok], i[ok], e[ok]
 
 
 def _detect(table, poses, tolerances, foot_slack, angle_slack, min_overlap):
@@ -218,25 +235,32 @@ def _detect(table, poses, tolerances, foot_slack, angle_slack, min_overlap):
         angle_slack = default_angle_slack(tol)
     thr = _cos_threshold(angle_slack)
     g = _geometry(table)
-    out = [[] for _ in range(len(q))]
-    width = max(1, len(table.mv) * len(table.fv), len(table.mv) * len(g.fe))
+    poses_of, codes = [], []
+    width = max(1, len(table.mv) * len(table.fv))
     step = max(1, CHUNK_ELEMENTS // width)
     for start in range(0, len(q), step):
         qc = q[start : start + step]
         c, s = np.cos(qc[:, 2]), np.sin(qc[:, 2])
         V = table.world_moving_vertices(qc)
+        D = _line_distances(table, g, V)
+        absD = np.abs(D)
         found = (
-            ("ve", _hits_ve(table, g, V, c, s, tol, foot_slack, thr)),
+            ("ve", _hits_ve(table, g, V, absD, c, s, tol, foot_slack, thr)),
             ("ev", _hits_ev(table, g, qc, c, s, tol, foot_slack, thr)),
-            ("vv", _hits_vv(table, g, V, c, s, tol, thr)),
-            ("ee", _hits_ee(table, g, V, c, s, tol, min_overlap)),
+            ("vv", _hits_vv(table, g, V, absD, c, s, tol, thr)),
+            ("ee", _hits_ee(table, g, V, D, c, s, tol, min_overlap)),
         )
         for kind, (k, i, j) in found:
-            for kk, ii, jj in zip((k + start).tolist(), i.tolist(), j.tolist(), strict=True):
-                out[kk].append(g.contact(kind, ii, jj))
-    for lst in out:
-        lst.sort()
-    return out
+            poses_of.append(k + start)
+            codes.append(g.offset[kind] + i * g.width[kind] + j)
+    if not codes:
+        return []
+    k = np.concatenate(poses_of)
+    code = np.concatenate(codes)
+    order = np.argsort(k * len(g.flat) + g.rank[code], kind="stable")
+    contacts = g.flat[code[order]].tolist()
+    bounds = np.searchsorted(k[order], np.arange(len(q) + 1)).tolist()
+    return [contacts[a:b] for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
 
 
 def detect_pairs(table, poses, tolerances=None, *, foot_slack=None, angle_slack=None, min_overlap=OVERLAP_MIN):
