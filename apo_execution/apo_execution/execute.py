@@ -67,6 +67,7 @@ class Execution:
         if not self.done and not self.stopped:
             self.stopped = True
             self.hold_q = self.sim.state()[0]
+            self.end_time = min(self.end_time, self.sim.time + self.cfg.tol.settle_s)
 
     def advance(self, n_steps):
         """Run up to n_steps control steps; returns True when finished."""
