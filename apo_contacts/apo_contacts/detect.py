@@ -284,7 +284,20 @@ def detect_pairs(table, poses, tolerances=None, *, foot_slack=None, angle_slack=
 
 def detect_contacts(table, poses, tolerances=None, **kwargs):
     """Reduced contact sets (formats.md) of the detected pairs: list of N frozensets."""
-    return [reduce_contacts(p, table) for p in detect_pairs(table, poses, tolerances, **kwargs)]
+    return _reduce_all(table, detect_pairs(table, poses, tolerances, **kwargs))
+
+
+def _reduce_all(table, pairs):
+    """reduce_contacts of each list, once per distinct list (neighbouring poses repeat them)."""
+    memo = {}
+    out = []
+    for p in pairs:
+        key = tuple(p)
+        r = memo.get(key)
+        if r is None:
+            r = memo[key] = reduce_contacts(p, table)
+        out.append(r)
+    return out
 
 
 class _Exact:
@@ -301,5 +314,4 @@ def true_contacts(table, poses, eps=1e-7):
     Distances below ``eps`` (m), applicability and ee angle within ``eps`` (rad), feet within
     ``eps`` of their edges and ee overlaps longer than ``eps``.
     """
-    pairs = _detect(table, poses, _Exact(eps), eps, eps, eps)
-    return [reduce_contacts(p, table) for p in pairs]
+    return _reduce_all(table, _detect(table, poses, _Exact(eps), eps, eps, eps))
