@@ -113,6 +113,8 @@ def penetration_depth(table, poses):
     q = np.atleast_2d(np.asarray(poses, dtype=float))
     if q.ndim != 2 or q.shape[1] != 3:
         raise ValueError(f"poses must be (N, 3), got {q.shape}")
+    if not np.all(np.isfinite(q)):
+        raise ValueError("poses must be finite (no NaN or inf)")
     shapes = _shapes(table)
     world = table.world_moving_vertices(q)
     c, s = np.cos(q[:, 2])[:, None], np.sin(q[:, 2])[:, None]

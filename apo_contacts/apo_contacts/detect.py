@@ -228,6 +228,8 @@ def _detect(table, poses, tolerances, foot_slack, angle_slack, min_overlap):
     q = np.atleast_2d(np.asarray(poses, dtype=float))
     if q.ndim != 2 or q.shape[1] != 3:
         raise ValueError(f"poses must be (N, 3), got {q.shape}")
+    if not np.all(np.isfinite(q)):
+        raise ValueError("poses must be finite (no NaN or inf)")
     tol = tolerances if tolerances is not None else table.scene.tolerances
     if foot_slack is None:
         foot_slack = tol.ve

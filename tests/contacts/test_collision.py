@@ -144,3 +144,5 @@ def test_tol_and_shapes():
     assert penetration_depth(t, np.zeros((0, 3))).shape == (0,)
     with pytest.raises(ValueError):
         penetration_depth(t, np.zeros((3, 2)))
+    with pytest.raises(ValueError):
+        penetration_depth(t, [[np.nan, 0.0, 0.0]])

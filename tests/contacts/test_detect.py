@@ -203,6 +203,8 @@ def test_shapes_and_input_checks(hole):
     assert len(detect_pairs(hole, [0.05, 0.0, 0.0], TOL)) == 1  # one pose as a flat triple
     with pytest.raises(ValueError):
         detect_pairs(hole, np.zeros((2, 2)), TOL)
+    with pytest.raises(ValueError):
+        detect_pairs(hole, [[0.0, 0.0, np.inf]], TOL)
     assert detect_pairs(hole, [[0.05, 0.0, 0.0]]) == detect_pairs(hole, [[0.05, 0.0, 0.0]], TOL)
 
 
