@@ -16,8 +16,8 @@ class Facet(Feature):
     dimension = 2
     param_names = ("p", "theta")
 
-    def __init__(self, table, contacts, geom):
-        super().__init__(table, contacts, [geom])
+    def __init__(self, table, contacts, geom, geoms=None):
+        super().__init__(table, contacts, geoms if geoms is not None else [geom])
         self.kind = "facet-" + geom.contact.kind
         self._n = geom.rows_n[0]
         self._k = geom.rows_k[0]

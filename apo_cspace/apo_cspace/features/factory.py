@@ -46,12 +46,13 @@ def feature_for(table, contacts):
                     f"{_name(contacts)}: {fixed[0].contact} needs theta = {theta:.6f} but {g.contact} needs {g.theta_fixed:.6f}"
                 )
         return _best(contacts, [_at_fixed_theta(table, contacts, geoms, rows_n, rows_k, theta, "edge-class0")])
-    if len(rows_k) == 1:
-        return Facet(table, contacts, geoms[0])
     grid = np.linspace(-np.pi, np.pi, GRID)
+    rows_n, rows_k, owner = _drop_duplicate_rows(rows_n, rows_k, owner, grid)
+    if len(rows_k) == 1:
+        return Facet(table, contacts, geoms[owner[0]], geoms)
     n_grid, _ = eval_rows(rows_n, rows_k, grid)
     pairs = list(combinations(range(len(rows_k)), 2))
-    det_abs = {pr: np.abs(n_grid[:, pr[0], 0] * n_grid[:, pr[1], 1] - n_grid[:, pr[0], 1] * n_grid[:, pr[1], 0]) for pr in pairs}
+    det_abs = {pr: _det_abs(n_grid, *pr) for pr in pairs}
     parallel = [pr for pr in pairs if det_abs[pr].max() < PARALLEL_EPS]
     if parallel:
         i, j = parallel[0]
@@ -68,6 +69,27 @@ def feature_for(table, contacts):
     if len(rows_k) == 2:
         return ThetaEdge(table, contacts, geoms, rows_n, rows_k, _edge_kind(geoms, owner, base))
     return _along_edge(table, contacts, geoms, rows_n, rows_k, owner, base, grid)
+
+
+def _det_abs(n, i, j):
+    return np.abs(n[:, i, 0] * n[:, j, 1] - n[:, i, 1] * n[:, j, 0])
+
+
+def _drop_duplicate_rows(rows_n, rows_k, owner, grid):
+    """Remove rows that repeat another row's constraint at every theta (an implied contact)."""
+    n_grid, d_grid = eval_rows(rows_n, rows_k, grid)
+    keep = []
+    for r in range(len(rows_k)):
+        dup = False
+        for k in keep:
+            if _det_abs(n_grid, k, r).max() < PARALLEL_EPS:
+                sign = np.sign(np.sum(n_grid[:, k] * n_grid[:, r], axis=1))
+                dup = np.max(np.abs(d_grid[:, r] - sign * d_grid[:, k])) < CONSISTENT_TOL
+            if dup:
+                break
+        if not dup:
+            keep.append(r)
+    return rows_n[keep], rows_k[keep], [owner[r] for r in keep]
 
 
 def _name(contacts):

@@ -1,0 +1,133 @@
+"""feature_for over whole contact sets: dimension = 3 - rank, degenerate, dependent and infeasible sets, cache."""
+
+import numpy as np
+import pytest
+from cspace_scenes import PEG, make_table
+
+from apo_contacts.contacts import Contact as C
+from apo_contacts.contacts import reduce_contacts
+from apo_cspace.features import FeatureCache, FreeSpace, InfeasibleContactSet, feature_for
+
+
+def test_free_space_is_identity(hole):
+    f = feature_for(hole, [])
+    assert isinstance(f, FreeSpace) and f.dimension == 3 and f.kind == "free"
+    q = np.array([[0.1, 2.0, 7.0], [3.0, -1.0, 0.0]])
+    assert np.array_equal(f.project(q), q) and np.array_equal(f.point(f.params(q)), q)
+    assert f.residual(q).shape == (2, 0) and np.all(np.isinf(f.validity(q)))
+
+
+@pytest.mark.parametrize(
+    "contacts, match",
+    [
+        ([C("ve", "peg/v9", "left/e1")], "unknown feature"),
+        ([C("ve", "peg/e0", "left/e1")], "needs a moving mv"),
+        ([C("xx", "peg/v0", "left/e1")], "unknown contact kind"),
+        ([C("ee", "peg/e0", "right/e2"), C("ee", "peg/e3", "right/e3")], "needs theta"),
+        ([C("ee", "peg/e0", "right/e2"), C("ve", "peg/v2", "right/e2")], "contradictory"),
+        # four generic rows: the third fixes theta on the edge, the fourth fails there
+        ([C("ve", "peg/v1", "right/e3"), C("ev", "peg/e3", "left/v2"), C("ev", "peg/e0", "right/v3"), C("vv", "peg/v2", "left/v2")],
+         "overdetermined|contradictory"),
+        ([C("ve", "peg/v1", "right/e3"), C("ev", "peg/e3", "left/v2"), C("ve", "peg/v2", "right/e2")], "validity"),
+    ],
+)
+def test_infeasible_sets_raise_clearly(hole, contacts, match):
+    with pytest.raises(InfeasibleContactSet, match=match):
+        feature_for(hole, contacts)
+
+
+def test_reflex_features_cannot_touch(ladder):
+    # l/v3 = (0, 0) is the L-shape's reflex corner
+    with pytest.raises(InfeasibleContactSet, match="reflex"):
+        feature_for(ladder, [C("ev", "peg/e0", "l/v3")])
+    notched = make_table([[-1, -2], [1, -2], [1, 2], [0, 1], [-1, 2]], {"t": [[5, 5], [6, 5], [6, 6]]})
+    with pytest.raises(InfeasibleContactSet, match="reflex"):
+        feature_for(notched, [C("ve", "peg/v3", "t/e0")])
+
+
+def test_two_vertices_on_one_line_fix_theta(ladder):
+    """BL and BR on the floor (parallel rows): theta* = 0 (the upside-down root is inapplicable)."""
+    f = feature_for(ladder, [C("ve", "peg/v0", "l/e2"), C("ve", "peg/v1", "l/e2")])
+    assert f.kind == "edge-parallel" and f.theta == pytest.approx(0.0, abs=1e-12)
+    assert np.allclose(f.point([[5.0]]), [[6.0, 2.0, 0.0]])  # anchor BL at p = 5 from (10, 0): x_BL = 5
+    v = feature_for(ladder, [C("ve", "peg/v0", "l/e2"), C("ve", "peg/v1", "l/e2"), C("ve", "peg/v3", "l/e3")])
+    assert v.kind == "vertex" and np.allclose(v.q, [1.0, 2.0, 0.0], atol=1e-12)
+
+
+def _ladder_with(block):
+    return make_table(PEG, {"l": [[-1, -1], [10, -1], [10, 0], [0, 0], [0, 10], [-1, 10]], "c": block})
+
+
+LADDER_TR = [C("ve", "peg/v0", "l/e2"), C("ve", "peg/v3", "l/e3"), C("ve", "peg/v2", "c/e0")]
+
+
+def _ladder(theta):
+    return np.array([np.cos(theta) + 2 * np.sin(theta), np.sin(theta) + 2 * np.cos(theta), theta])
+
+
+def test_ladder_vertex_with_a_parallel_pair():
+    """TR under a horizontal edge y = 2.5 is parallel to BL on the floor: theta* from 2 sin + 4 cos = 2.5."""
+    v = feature_for(_ladder_with([[0.05, 2.5], [0.6, 2.5], [0.3, 3.5]]), LADDER_TR)
+    theta = np.arctan2(2, 4) + np.arccos(2.5 / np.sqrt(20))  # the other root (theta < 0) is inapplicable
+    assert v.dimension == 0 and np.allclose(v.q, _ladder(theta), atol=1e-12)
+    assert v.validity(v.q)[0] > 0
+
+
+def test_ladder_vertex_by_root_finding():
+    """TR on a sloped edge: theta solved along the class-1 ladder edge by bracketed root finding."""
+    p0, p1 = np.array([0.05, 2.4]), np.array([0.6, 2.6])
+    v = feature_for(_ladder_with([p0, p1, [0.3, 3.5]]), LADDER_TR)
+    th = np.linspace(0, np.pi / 2, 200001)
+    tr = np.column_stack([2 * np.cos(th), 2 * np.sin(th) + 4 * np.cos(th)]) - p0
+    side = tr[:, 0] * (p1 - p0)[1] - tr[:, 1] * (p1 - p0)[0]
+    k = np.flatnonzero(np.diff(np.sign(side)))[0]
+    assert v.dimension == 0 and np.allclose(v.q, _ladder(th[k]), atol=1e-4)
+    assert np.max(np.abs(v.residual(v.candidates))) < 1e-9
+    assert v.validity(v.q)[0] > 0
+
+
+def test_dependent_rows_keep_the_dimension(hole):
+    vv = C("vv", "peg/v0", "left/v2")
+    implied = C("ve", "peg/v0", "left/e1")  # incident to left/v2: implied by the vv
+    assert reduce_contacts([vv, implied], hole) == frozenset([vv])
+    f = feature_for(hole, [vv, implied])
+    assert f.dimension == 1 and f.kind == "edge-vv"
+    assert np.allclose(f.point([[0.3]]), feature_for(hole, [vv]).point([[0.3]]))
+    ee = C("ee", "peg/e0", "right/e2")
+    g = feature_for(hole, [ee, C("ve", "peg/v1", "right/e2")])  # unreduced: the edge's end vertex
+    assert g.kind == "edge-class0" and g.dimension == 1
+
+
+def test_tight_hole_two_flush_sides_is_a_line():
+    """Hole exactly the peg's width: both sides flush (two parallel ee) is a line, not a vertex."""
+    left = [[-10, -5], [-1, -5], [-1, 0], [-10, 0]]
+    right = [[1, -5], [10, -5], [10, 0], [1, 0]]
+    table = make_table(PEG, {"left": left, "right": right})
+    f = feature_for(table, [C("ee", "peg/e3", "left/e1"), C("ee", "peg/e1", "right/e3")])
+    assert f.kind == "edge-class0" and f.dimension == 1
+    q = f.point(np.linspace(1, 4, 4)[:, None])
+    assert np.allclose(q[:, [0, 2]], 0.0, atol=1e-12) and np.max(np.abs(f.residual(q))) < 1e-12
+
+
+def test_ee_plus_wall_contact_is_a_vertex(hole):
+    v = feature_for(hole, [C("ee", "peg/e0", "right/e2"), C("vv", "peg/v0", "right/v3")])
+    assert v.kind == "vertex" and np.allclose(v.q, [2.2, 2.0, 0.0])
+
+
+def test_vertex_projection_picks_the_nearest_root_on_the_pose_branch(hole):
+    v = feature_for(hole, [C("ev", "peg/e3", "left/v2"), C("vv", "peg/v1", "right/v3")])
+    assert len(v.candidates) >= 1
+    q = v.q + np.array([0.01, -0.01, 2 * np.pi + 0.01])
+    assert np.allclose(v.project(q[None])[0], v.q + [0, 0, 2 * np.pi])
+    assert np.array_equal(v.point(np.zeros((3, 0))), np.repeat(v.q[None], 3, axis=0))
+
+
+def test_cache_returns_one_object_and_reraises(hole):
+    cache = FeatureCache(hole)
+    a = cache.get([C("vv", "peg/v0", "left/v2")])
+    assert cache.get(frozenset([C("vv", "peg/v0", "left/v2")])) is a
+    bad = [C("ev", "peg/e3", "left/v2"), C("ev", "peg/e1", "right/v3")]
+    for _ in range(2):
+        with pytest.raises(InfeasibleContactSet):
+            cache.get(bad)
+    assert len(cache) == 2
