@@ -26,6 +26,9 @@ setup(
         "console_scripts": [],
         "apo.commands": [
             "bag = apo_msgs_py.cli_bag:register",
+            "launch = apo_msgs_py.cli_launch:register",
+            "topic = apo_msgs_py.cli_topic:register",
+            "node = apo_msgs_py.cli_topic:register_node",
         ],
         "apo.bench": [],
     },

@@ -1,0 +1,45 @@
+"""``apo launch [graph|demo]``: start the node graph as separate processes (like ``ros2 launch``)."""
+
+import sys
+from pathlib import Path
+
+from apo_contacts.errors import InputError
+from apo_msgs_py import launch
+
+BUNDLED_BAG = Path(__file__).resolve().parents[2] / "bags" / "peg_in_hole_poses"
+
+
+def bundled_bag():
+    """The bundled pose bag (bags/peg_in_hole_poses in the repository)."""
+    return BUNDLED_BAG
+
+
+def register(parser):
+    """Launch the node graph (graph) or the graph plus a replay of the bundled bag (demo)."""
+    parser.add_argument("what", nargs="?", choices=["graph", "demo"], default="graph",
+                        help="graph: the nodes; demo: the nodes with use_sim_time plus apo bag play --clock")
+    parser.add_argument("--bag", default=None, help="bag to replay for demo (default: the bundled pose bag)")
+    parser.add_argument("--rate", type=float, default=1.0, help="replay rate for demo")
+    parser.add_argument("--use-sim-time", action="store_true", help="graph: nodes follow /clock")
+    parser.add_argument("--no-executor", action="store_true", help="leave the executor out")
+    parser.set_defaults(func=run)
+
+
+def play_proc(bag, rate):
+    argv = [sys.executable, "-m", "apo_contacts.cli", "bag", "play", str(bag), "--clock", "--rate", str(rate),
+            "--wait-for-subscribers", "/logged/peg/pose", "/demo/end", "/scene"]
+    return launch.Proc("player", argv, may_exit=True)
+
+
+def run(args):
+    sim = args.use_sim_time or args.what == "demo"
+    procs = launch.graph_procs(use_sim_time=sim, executor=False if args.no_executor else None)
+    if not any(p.name == "executor" for p in procs):
+        print("[WARNING] [launch]: no executor node installed (apo_execution.executor_node); "
+              "launching without it", flush=True)
+    if args.what == "demo":
+        bag = Path(args.bag) if args.bag else bundled_bag()
+        if not bag.exists():
+            raise InputError(bag, None, "no such bag folder")
+        procs.append(play_proc(bag, args.rate))
+    return launch.Launcher(procs).start().wait()
