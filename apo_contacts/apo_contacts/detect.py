@@ -21,6 +21,7 @@ import weakref
 import numpy as np
 
 from apo_contacts.contacts import Contact, reduce_contacts
+from apo_contacts.scene import DEFAULT_TOLERANCES, Tolerances
 
 OVERLAP_MIN = 1e-9  # m; an ee overlap must be longer than this (a numerical zero) to count
 CHUNK_ELEMENTS = 1 << 18  # pose chunk size so the (poses, features, features) arrays stay in cache
@@ -231,6 +232,8 @@ def _detect(table, poses, tolerances, foot_slack, angle_slack, min_overlap):
     if not np.all(np.isfinite(q)):
         raise ValueError("poses must be finite (no NaN or inf)")
     tol = tolerances if tolerances is not None else table.scene.tolerances
+    if isinstance(tol, dict):
+        tol = Tolerances(**{k: float(v) for k, v in tol.items() if k in DEFAULT_TOLERANCES})
     if foot_slack is None:
         foot_slack = tol.ve
     if angle_slack is None:
@@ -272,7 +275,7 @@ def detect_pairs(table, poses, tolerances=None, *, foot_slack=None, angle_slack=
     ----------
     table : FeatureTable
     poses : (N, 3) ndarray, (x [m], y [m], theta [rad]) of the moving part
-    tolerances : Tolerances, optional (default: the scene's)
+    tolerances : Tolerances or dict of its fields, optional (default: the scene's)
     foot_slack : float, m, how far a ve/ev foot may fall outside its edge (default tol.ve)
     angle_slack : float, rad, slack of the applicability test (default acos(1 - tol.ee_angle))
     min_overlap : float, m, shortest ee overlap that counts

@@ -206,6 +206,9 @@ def test_shapes_and_input_checks(hole):
     with pytest.raises(ValueError):
         detect_pairs(hole, [[0.0, 0.0, np.inf]], TOL)
     assert detect_pairs(hole, [[0.05, 0.0, 0.0]]) == detect_pairs(hole, [[0.05, 0.0, 0.0]], TOL)
+    loose = detect_pairs(hole, [[0.05, 0.0015, 0.0]], {"ve": 0.002, "ee_offset": 0.002})[0]
+    assert loose == detect_pairs(hole, [[0.05, 0.0015, 0.0]], Tolerances(ve=0.002, ee_offset=0.002))[0]
+    assert Contact("ee", "peg/e0", "right/e2") in loose
 
 
 def test_chunked_equals_unchunked(hole, monkeypatch):
