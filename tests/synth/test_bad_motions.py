@@ -53,10 +53,11 @@ def test_malformed_file(tmp_path, base):
         (lambda d: d["legs"][1]["contacts"][0].update(kind="xx"), ["unknown contact kind"]),
         (lambda d: d["legs"][1]["contacts"][0].update(fixed="left/e1", moving="peg/v0"), []),  # fine name, wrong place
         (lambda d: d["legs"][1]["contacts"][0].update(fixed="left/e0"), ["seam"]),
-        (lambda d: d["legs"][5]["contacts"].append({"kind": "ve", "moving": "peg/v0", "fixed": "floor/e2"}),
-         ["legs[5]", "not a reduced contact set"]),
-        (lambda d: d["legs"][1].update(until={"made": {"kind": "vv", "moving": "peg/v0", "fixed": "left/v2"}}),
-         ["vv"]),
+        (
+            lambda d: d["legs"][5]["contacts"].append({"kind": "ve", "moving": "peg/v0", "fixed": "floor/e2"}),
+            ["legs[5]", "not a reduced contact set"],
+        ),
+        (lambda d: d["legs"][1].update(until={"made": {"kind": "vv", "moving": "peg/v0", "fixed": "left/v2"}}), ["vv"]),
         (lambda d: d["legs"][0].update(free="nope"), ["legs[0] (approach).free"]),
         (lambda d: d["legs"][2].pop("target"), ["legs[2] (slide-over-corner).target"]),
     ],
@@ -121,8 +122,14 @@ def test_made_outside_extent(base):
     scene, data = base
     d = copy.deepcopy(data)
     # BR crosses the line of the right wall above the hole: not a real contact
-    d["legs"] = [{"name": "high", "duration": 1.0, "free": [[0.03, 0.05, 0.15]],
-                  "until": {"made": {"kind": "ve", "moving": "peg/v1", "fixed": "right/e3"}}}]
+    d["legs"] = [
+        {
+            "name": "high",
+            "duration": 1.0,
+            "free": [[0.03, 0.05, 0.15]],
+            "until": {"made": {"kind": "ve", "moving": "peg/v1", "fixed": "right/e3"}},
+        }
+    ]
     expect(scene, d, "legs[0] (high).until", "outside its extent")
 
 

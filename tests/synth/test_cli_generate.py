@@ -11,8 +11,25 @@ from apo_contacts.scene import load_scene
 
 def test_generate_writes_three_files(tmp_path, capsys):
     out = tmp_path / "demo"
-    rc = main(["generate", "--scene", "peg-in-hole", "--motion", "peg-in-hole", "--seed", "4", "--frames", "80",
-               "--sigma-xy", "0.001", "--sigma-theta", "0.01", "--out", str(out)])
+    rc = main(
+        [
+            "generate",
+            "--scene",
+            "peg-in-hole",
+            "--motion",
+            "peg-in-hole",
+            "--seed",
+            "4",
+            "--frames",
+            "80",
+            "--sigma-xy",
+            "0.001",
+            "--sigma-theta",
+            "0.01",
+            "--out",
+            str(out),
+        ]
+    )
     assert rc == 0
     scene = load_scene(out / "scene.json")
     assert scene.name == "peg-in-hole" and len(scene.fixed) == 3
@@ -29,9 +46,23 @@ def test_generate_writes_three_files(tmp_path, capsys):
 
 def test_generate_bad_input_exits_2(tmp_path, capsys):
     bad = tmp_path / "m.json"
-    bad.write_text(json.dumps({"scene": "peg-in-hole", "start": [0, 0.1, 0], "legs": [
-        {"name": "x", "duration": 1, "contacts": [{"kind": "ve", "moving": "peg/v7", "fixed": "left/e2"}],
-         "target": [0, 0, 0]}]}), encoding="utf-8")
+    bad.write_text(
+        json.dumps(
+            {
+                "scene": "peg-in-hole",
+                "start": [0, 0.1, 0],
+                "legs": [
+                    {
+                        "name": "x",
+                        "duration": 1,
+                        "contacts": [{"kind": "ve", "moving": "peg/v7", "fixed": "left/e2"}],
+                        "target": [0, 0, 0],
+                    }
+                ],
+            }
+        ),
+        encoding="utf-8",
+    )
     rc = main(["generate", "--motion", str(bad), "--out", str(tmp_path / "o")])
     assert rc == 2
     err = capsys.readouterr().err

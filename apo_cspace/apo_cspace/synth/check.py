@@ -17,6 +17,7 @@ PENETRATION_TOL = 1e-9  # m
 HOLD_TOL = 1e-9  # m, residual of declared contacts
 CONTACT_EPS = 1e-7  # m, a feature pair this close is in contact (exact poses)
 END_MARGIN = 1e-5  # m, poses this close to a leg's ends are not compared (residuals still are)
+JUMP_TOL = 1e-7  # m, a step left after bisection larger than this is a discontinuity
 CHECKS_PER_LEG = 41  # interior samples per leg besides the frames
 
 try:  # the contact engine's versions, once they are in the tree
@@ -37,7 +38,8 @@ def exact_contacts(table, poses, eps=CONTACT_EPS):
 
 
 def local_exact_contacts(table, poses, eps=CONTACT_EPS):
-    """Exact contacts by direct geometry: distances below eps, feet within the features."""
+    """Exact contacts by direct geometry: distances below eps, feet within the features, and
+    applicability (the edges next to the touching vertex stay outside the other feature)."""
     q = np.atleast_2d(poses)
     wv = table.world_moving_vertices(q)  # (N, n, 2)
     c, s = np.cos(q[:, 2])[:, None], np.sin(q[:, 2])[:, None]
@@ -51,6 +53,19 @@ def local_exact_contacts(table, poses, eps=CONTACT_EPS):
     fe_ok = ~table.fe_seam
     fv_ok = ~table.fv_seam
     p0 = table.fv[table.f_start]
+    # unit vectors along the two edges leaving each vertex: moving (N, n, 2, 2) world, fixed (M, 2, 2)
+    prev = np.roll(np.arange(len(table.mv)), 1)
+    body_out = np.stack([table.m_dir, -table.m_dir[prev]], axis=1)
+    out_dirs = np.stack(
+        [
+            c[:, :, None] * body_out[None, :, :, 0] - s[:, :, None] * body_out[None, :, :, 1],
+            s[:, :, None] * body_out[None, :, :, 0] + c[:, :, None] * body_out[None, :, :, 1],
+        ],
+        axis=3,
+    )
+    incoming = np.array([np.flatnonzero(table.f_end == j)[0] for j in range(len(table.fv))])
+    outgoing = np.array([np.flatnonzero(table.f_start == j)[0] for j in range(len(table.fv))])
+    fixed_out = np.stack([table.f_dir[outgoing], -table.f_dir[incoming]], axis=1)
     out = []
     for k in range(len(q)):
         found = set()
@@ -58,12 +73,14 @@ def local_exact_contacts(table, poses, eps=CONTACT_EPS):
         dist = np.einsum("nej,ej->ne", rel, table.f_normal)
         foot = np.einsum("nej,ej->ne", rel, table.f_dir)
         hit = (np.abs(dist) < eps) & (foot > -eps) & (foot < table.f_len[None, :] + eps) & fe_ok[None, :]
+        hit &= _ve_applicable(out_dirs[k], table.f_normal, eps)
         found |= {Contact("ve", table.mv_names[i], table.fe_names[j]) for i, j in zip(*np.nonzero(hit), strict=True)}
         nrm = np.stack([wdir[k][:, 1], -wdir[k][:, 0]], axis=1)  # (n, 2) outward normals of moving edges
         rel = table.fv[None, :, :] - wv[k][table.m_start][:, None, :]  # (n, M, 2)
         dist = np.einsum("nmj,nj->nm", rel, nrm)
         foot = np.einsum("nmj,nj->nm", rel, wdir[k])
         hit = (np.abs(dist) < eps) & (foot > -eps) & (foot < table.m_len[:, None] + eps) & fv_ok[None, :]
+        hit &= np.all(np.einsum("nj,mkj->nmk", nrm, fixed_out) >= -eps, axis=2)  # fixed edges outside
         found |= {Contact("ev", table.me_names[i], table.fv_names[j]) for i, j in zip(*np.nonzero(hit), strict=True)}
         d = np.linalg.norm(wv[k][:, None, :] - table.fv[None, :, :], axis=2)
         found |= {
@@ -79,6 +96,11 @@ def local_exact_contacts(table, poses, eps=CONTACT_EPS):
                 found.add(Contact("ee", table.me_names[i], table.fe_names[j]))
         out.append(reduce_contacts(found, table))
     return out
+
+
+def _ve_applicable(dirs, normals, eps):
+    """(n, E) bool: both edges leaving each moving vertex stay outside each fixed edge's line."""
+    return np.all(np.einsum("nkj,ej->nek", dirs, normals) >= -eps, axis=2)
 
 
 def penetration(table, poses):
@@ -113,10 +135,37 @@ def local_penetration(table, poses):
     return out
 
 
+def path_jump(path, rho, grid=200, levels=40, suspects=3):
+    """Largest step (m, weighted metric) left after bisecting the biggest grid steps ``levels``
+    times: ~0 for a continuous path, the jump size where the projection switches branch."""
+    lam = np.linspace(0.0, path.lam_end, grid + 1)
+    q = path.pose(lam)
+    steps = _dist(np.diff(q, axis=0), np.zeros(3), rho)
+    worst = 0.0
+    for i in np.argsort(steps)[::-1][:suspects]:
+        a, b, qa, qb = lam[i], lam[i + 1], q[i], q[i + 1]
+        for _ in range(levels):
+            m = 0.5 * (a + b)
+            qm = path.pose(m)[0]
+            if _dist(qm[None], qa, rho)[0] >= _dist(qm[None], qb, rho)[0]:
+                b, qb = m, qm
+            else:
+                a, qa = m, qm
+        worst = max(worst, float(_dist(qa[None], qb, rho)[0]))
+    return worst
+
+
 def validate(table, motion, paths, starts, t, poses, leg_of):
     """Raise InputError (motion file, leg) unless every leg is a clean compliant motion."""
     for k, p in enumerate(paths):
         where = f"legs[{k}] ({p.leg.name})"
+        jump = path_jump(p, table.m_radius)
+        if jump > JUMP_TOL:
+            raise InputError(
+                motion.source,
+                where,
+                f"the path jumps by {jump:.3g} m (the part cannot follow the commanded pose continuously)",
+            )
         lam = np.linspace(0.0, p.lam_end, CHECKS_PER_LEG + 2)
         q = np.vstack([p.pose(lam), poses[leg_of == k]])
         depth = penetration(table, q)

@@ -15,7 +15,10 @@ Format (units metres and radians, theta unwrapped)::
          "contacts": [CONTACT, ...],     # declared reduced contact set, kept throughout
          "target": [x, y, theta],        # commanded pose; or {"x": .., "theta": ..}: the
                                          # leg's start with these coordinates replaced
-         "until": STOP}                  # default "target"
+         "via": [[x, y, theta], ...],    # optional commanded poses on the way to the target
+         "until": STOP,                  # default "target"
+         "keep_theta": false}            # optional: the hand holds theta as commanded
+                                         # (in-slice projection) instead of yielding
       ]
     }
 
@@ -65,6 +68,8 @@ class Leg:
     waypoints: np.ndarray = None  # (k, 3), free legs
     target: dict = None  # contact legs: {coord index: value}
     stop: Stop = Stop("target")
+    keep_theta: bool = False
+    via: np.ndarray = None  # (k, 3) commanded via poses of a contact leg
 
     @property
     def free(self):
@@ -167,6 +172,8 @@ def _leg(d, i, table, source):
         if not isinstance(pts, list) or not pts:
             raise InputError(source, f"{w}.free", "must be a non-empty list of [x, y, theta] waypoints")
         way = np.array([_pose(p, source, f"{w}.free[{k}]") for k, p in enumerate(pts)])
+        if "via" in d or "target" in d:
+            raise InputError(source, w, 'a free leg takes "free" waypoints, not "target"/"via"')
         if stop.kind not in ("target", "made"):
             raise InputError(source, f"{w}.until", 'a free leg stops at its last waypoint or "made" a contact')
         return Leg(i, name, float(dur), frozenset(), waypoints=way, stop=stop)
@@ -192,7 +199,15 @@ def _leg(d, i, table, source):
         raise InputError(source, f"{w}.until", f"breaks {stop.contact} which the leg does not declare")
     if stop.kind == "made" and stop.contact in cset:
         raise InputError(source, f"{w}.until", f"{stop.contact} is already declared")
-    return Leg(i, name, float(dur), cset, target=tgt, stop=stop)
+    keep = d.get("keep_theta", False)
+    if not isinstance(keep, bool):
+        raise InputError(source, f"{w}.keep_theta", "must be true or false")
+    via = d.get("via")
+    if via is not None:
+        if not isinstance(via, list) or not via:
+            raise InputError(source, f"{w}.via", "must be a non-empty list of [x, y, theta] poses")
+        via = np.array([_pose(p, source, f"{w}.via[{k}]") for k, p in enumerate(via)])
+    return Leg(i, name, float(dur), cset, target=tgt, stop=stop, keep_theta=keep, via=via)
 
 
 def _stop(v, table, source, where):

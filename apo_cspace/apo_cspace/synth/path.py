@@ -29,19 +29,22 @@ class LegPath:
     leg: object
     table: object
     start: np.ndarray
-    command_end: np.ndarray  # commanded pose at lam = 1 (contact legs) / last waypoint
+    command_end: np.ndarray  # commanded pose at lam = 1 (target / last waypoint)
     lam_end: float = 1.0
     end: np.ndarray = None
-    knots: np.ndarray = None  # free legs: (k+1, 3) polyline incl. the start
-    cum: np.ndarray = None  # free legs: normalised cumulative length at each knot
+    knots: np.ndarray = None  # (k+1, 3) commanded polyline incl. the start
+    cum: np.ndarray = None  # normalised cumulative weighted length at each knot
+
+    def command(self, lam):
+        """Commanded poses (N, 3): straight between the knots, by normalised weighted length."""
+        lam = np.atleast_1d(np.asarray(lam, dtype=float))
+        return np.stack([np.interp(lam, self.cum, self.knots[:, k]) for k in range(3)], axis=1)
 
     def pose(self, lam):
         lam = np.atleast_1d(np.asarray(lam, dtype=float))
-        if self.leg.free:
-            q = np.stack([np.interp(lam, self.cum, self.knots[:, k]) for k in range(3)], axis=1)
-        else:
-            cmd = self.start[None, :] + lam[:, None] * (self.command_end - self.start)[None, :]
-            q = project_numeric(self.table, self.leg.contacts, cmd).poses
+        q = self.command(lam)
+        if not self.leg.free:
+            q = project_numeric(self.table, self.leg.contacts, q, keep_theta=self.leg.keep_theta).poses
         if self.end is not None:
             q[lam >= self.lam_end] = self.end
         return q
@@ -120,21 +123,22 @@ def solve_leg(table, leg, start, source):
             )
     if leg.free:
         knots = np.vstack([start, leg.waypoints])
-        seg = np.diff(knots, axis=0)
-        lens = np.sqrt(seg[:, 0] ** 2 + seg[:, 1] ** 2 + (table.m_radius * seg[:, 2]) ** 2)
-        if lens.sum() <= 0:
-            raise InputError(source, f"{where}.free", "waypoints do not move the part")
-        cum = np.concatenate([[0.0], np.cumsum(lens) / lens.sum()])
-        path = LegPath(leg, table, start, knots[-1], knots=knots, cum=cum)
     else:
-        cmd = start.copy()
+        target = start.copy()
         for k, v in leg.target.items():
-            cmd[k] = v
-        path = LegPath(leg, table, start, cmd)
+            target[k] = v
+        knots = np.vstack([start, leg.via, target]) if leg.via is not None else np.vstack([start, target])
+    seg = np.diff(knots, axis=0)
+    lens = np.sqrt(seg[:, 0] ** 2 + seg[:, 1] ** 2 + (table.m_radius * seg[:, 2]) ** 2)
+    if lens.sum() <= 0:
+        raise InputError(source, where, "the commanded pose does not move")
+    cum = np.concatenate([[0.0], np.cumsum(lens) / lens.sum()])
+    path = LegPath(leg, table, start, knots[-1], knots=knots, cum=cum)
     lam = np.linspace(0.0, 1.0, GRID + 1)
     q = path.pose(lam)
     if not leg.free:
-        res = project_numeric(table, leg.contacts, q).residual
+        res = stack_constraints(table, leg.contacts, q)[0]
+        res = np.max(np.abs(res), axis=1)
         if np.max(res) > HOLD_TOL:
             k = int(np.argmax(res))
             raise InputError(
