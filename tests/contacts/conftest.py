@@ -33,6 +33,14 @@ U_SLOT = {
     ],
 }
 
+# A non-convex moving part (an L; v3 = (0, 0.02) is reflex) in the formats.md hole.
+L_PEG = copy.deepcopy(PEG_IN_HOLE)
+L_PEG["name"] = "l-peg"
+L_PEG["moving"] = {
+    "name": "peg",
+    "polygon": [[-0.01, 0.0], [0.01, 0.0], [0.01, 0.02], [0.0, 0.02], [0.0, 0.06], [-0.01, 0.06]],
+}
+
 
 def make_table(data, **changes):
     data = copy.deepcopy(data)

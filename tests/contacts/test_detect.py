@@ -219,3 +219,23 @@ def test_chunked_equals_unchunked(hole, monkeypatch):
     ref = det.detect_pairs(hole, poses, TOL)
     monkeypatch.setattr(det, "CHUNK_ELEMENTS", 50)
     assert det.detect_pairs(hole, poses, TOL) == ref
+
+
+def test_reflex_moving_vertex():
+    from conftest import L_PEG
+
+    from apo_contacts.collision import penetration_depth
+
+    t = make_table(L_PEG)
+    assert not t.m_convex[3]
+    # Upside down, the L's notch (v3) sits on the left block's top-right corner: both notch
+    # edges flush on the block (two ee), the vv is among the raw pairs, nothing penetrates.
+    pose = place(t.mv[3], [-0.0105, 0.0], math.pi)
+    assert penetration_depth(t, [pose])[0] < 1e-15
+    assert true_contacts(t, [pose])[0] == {C("ee", "peg/e2", "left/e2"), C("ee", "peg/e3", "left/e1")}
+    assert C("vv", "peg/v3", "left/v2") in pairs_at(t, pose)
+    for theta, present in ((math.pi + 0.05, True), (math.pi + 0.5, False), (math.pi - 0.5, False)):
+        assert (C("vv", "peg/v3", "left/v2") in pairs_at(t, place(t.mv[3], [-0.0105, 0.0], theta))) is present
+    # A reflex vertex never makes a ve contact, even exactly on an edge.
+    pose = place(t.mv[3], [-0.05, 0.0], math.pi)
+    assert all(c.moving != "peg/v3" or c.kind != "ve" for c in pairs_at(t, pose))

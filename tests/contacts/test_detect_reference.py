@@ -3,8 +3,9 @@
 import math
 
 import numpy as np
+import pytest
 import shapely
-from conftest import PEG_IN_HOLE, U_SLOT, make_table
+from conftest import L_PEG, PEG_IN_HOLE, U_SLOT, make_table
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -15,7 +16,7 @@ from apo_contacts.scene import Tolerances
 TOL = Tolerances(**PEG_IN_HOLE["tolerances"])
 BORDER = 1e-9  # a reference test value this close to its threshold is ambiguous in floating point
 
-TABLES = {"hole": make_table(PEG_IN_HOLE), "uslot": make_table(U_SLOT)}
+TABLES = {"hole": make_table(PEG_IN_HOLE), "uslot": make_table(U_SLOT), "lpeg": make_table(L_PEG)}
 
 
 def rot(theta, v):
@@ -139,11 +140,13 @@ def _place(a, w, theta):
     return [w[0] - r[0], w[1] - r[1], theta]
 
 
-def test_exact_ve_and_vv_applicability_match_shapely():
+@pytest.mark.parametrize("name", ["uslot", "lpeg"])
+def test_exact_ve_and_vv_applicability_match_shapely(name):
     # A moving vertex exactly on a fixed edge midpoint (ve) or on a fixed vertex (vv), random
-    # theta: the exact contact is reported iff the parts do not overlap near the point.
+    # theta: the exact contact is reported iff the parts do not overlap near the point
+    # (reflex vertices: never a ve; vv only when the other cone fits in the notch).
     rng = np.random.default_rng(5)
-    t = TABLES["uslot"]
+    t = TABLES[name]
     exact = Tolerances(ve=1e-7, vv=1e-7, ee_angle=1e-14, ee_offset=1e-7)
 
     def raw(pose):
