@@ -5,13 +5,13 @@ import math
 import numpy as np
 import pytest
 import shapely
-from conftest import PEG_IN_HOLE, U_SLOT, make_table
+from conftest import L_PEG, PEG_IN_HOLE, U_SLOT, make_table
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from apo_contacts.collision import collides, penetration_depth
 
-TABLES = {"hole": make_table(PEG_IN_HOLE), "uslot": make_table(U_SLOT)}
+TABLES = {"hole": make_table(PEG_IN_HOLE), "uslot": make_table(U_SLOT), "lpeg": make_table(L_PEG)}
 
 
 def place(a, w, theta):
