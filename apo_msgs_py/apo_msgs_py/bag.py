@@ -287,16 +287,14 @@ class BagReader:
 
     def messages(self, topic_names=None):
         """Yield (topic, type, log time [ns], CDR bytes) in file order, optionally of some topics."""
-        from mcap.exceptions import McapError
-        from mcap.records import Channel, Footer, Message, Schema
-        from mcap.stream_reader import StreamReader
+        from mcap.records import Channel, Message, Schema
 
         schemas, channels = {}, {}
         self.damage = None
         wanted = set(topic_names) if topic_names else None
         try:
             with open(self.mcap_path, "rb") as f:
-                for rec in StreamReader(f, record_size_limit=1 << 30).records:
+                for rec in _records(f, self):
                     if isinstance(rec, Schema):
                         schemas[rec.id] = rec
                     elif isinstance(rec, Channel):
@@ -308,14 +306,10 @@ class BagReader:
                             raise BagError(self.path, f"message on unknown channel {rec.channel_id}")
                         if wanted is None or ch.topic in wanted:
                             yield ch.topic, self.topics[ch.topic].type, rec.log_time, rec.data
-                    elif isinstance(rec, Footer):
-                        break
         except BagError:
             raise
-        except (McapError, EOFError, ValueError, OSError, UnicodeDecodeError, KeyError) as e:
-            self.damage = _describe(e)
-        except Exception as e:  # the mcap reader raises struct/zstd errors on corrupt bytes
-            self.damage = _describe(e)
+        except Exception as e:  # the mcap reader raises struct/zstd/EOF errors on damaged bytes
+            self.damage = self.damage or _describe(e)
 
     def _channel_topic(self, ch, schemas):
         schema = schemas.get(ch.schema_id)
@@ -348,14 +342,61 @@ class BagReader:
                 "damage": self.damage, "complete": complete, "metadata": self.metadata}
 
 
+def _records(f, reader):
+    """MCAP records of an open file up to the footer or the damage. The records of an
+    uncompressed chunk cut short are still yielded (salvage), and ``reader.damage`` is set."""
+    from mcap.records import Chunk, Footer
+    from mcap.stream_reader import StreamReader, breakup_chunk
+
+    stream = StreamReader(f, emit_chunks=True, record_size_limit=1 << 30)
+    it = iter(stream.records)
+    while True:
+        start = f.tell()
+        try:
+            rec = next(it)
+        except StopIteration:
+            return
+        except Exception as e:
+            reader.damage = _describe(e)
+            yield from _salvage_chunk(f, start)
+            return
+        if isinstance(rec, Chunk):
+            yield from breakup_chunk(rec, validate_crc=True)
+        elif isinstance(rec, Footer):
+            return
+        else:
+            yield rec
+
+
+def _salvage_chunk(f, start):
+    """Complete records inside a truncated, uncompressed chunk starting at file offset ``start``."""
+    import io
+    import struct
+
+    from mcap.opcode import Opcode
+    from mcap.stream_reader import StreamReader
+
+    f.seek(start)
+    data = f.read()
+    if len(data) < 45 or data[0] != Opcode.CHUNK:
+        return
+    comp_len = struct.unpack_from("<I", data, 37)[0]
+    body = 41 + comp_len + 8
+    if comp_len != 0 or len(data) < body:
+        return
+    try:
+        yield from StreamReader(io.BytesIO(data[body:]), skip_magic=True).records
+    except Exception:
+        return
+
+
 def _describe(e):
     name = type(e).__name__
     if name == "EndOfFile" or isinstance(e, EOFError):
         return "truncated MCAP (file ends inside a record; recorder killed or copy cut short?)"
     if name == "InvalidMagic":
         return "not an MCAP file (bad magic)"
-    text = str(e) or name
-    return f"corrupt MCAP ({name}: {text})"
+    return f"corrupt MCAP ({name}: {str(e) or name})"
 
 
 def read_bag(path, topic_names=None, strict=True):

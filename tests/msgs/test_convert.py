@@ -4,9 +4,9 @@ import math
 
 import numpy as np
 import pytest
-from apo_contacts.contacts import Contact
 from rclpy.serialization import deserialize_message, serialize_message
 
+from apo_contacts.contacts import Contact
 from apo_msgs_py import convert as cv
 from apo_msgs_py import topics
 
