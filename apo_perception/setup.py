@@ -24,7 +24,10 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": ["tracker = apo_perception.tracker_node:main"],
-        "apo.commands": [],
+        "apo.commands": [
+            "demo-record = apo_perception.cli_record:register",
+            "track = apo_perception.cli_track:register",
+        ],
         "apo.bench": [],
     },
 )

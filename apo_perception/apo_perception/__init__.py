@@ -1,0 +1,1 @@
+"""APO perception: stereo demonstrations (recorder) and the stereo/ICP tracker."""

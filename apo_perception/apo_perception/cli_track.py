@@ -1,0 +1,64 @@
+"""``apo track``: a stereo bag -> the moving part's observation CSV (formats.md) + quality."""
+
+import os
+import tempfile
+
+from apo_contacts.errors import InputError
+from apo_contacts.scene import load_scene
+from apo_perception.track import track_bag
+from apo_perception.tracker import TrackerConfig
+
+HEADER = "t,x,y,theta,fitness,rmse_m,points,source"
+
+
+def register(parser):
+    """Track the parts of a stereo bag (disparity, ICP) and write the observation CSV."""
+    parser.add_argument("--bag", required=True, help="stereo bag folder (or .mcap file)")
+    parser.add_argument("--scene", required=True, help="scene JSON file")
+    parser.add_argument("--output", "-o", required=True, help="observation CSV to write")
+    parser.add_argument("--stereo", choices=("bm", "sgbm"), default=TrackerConfig.stereo_method,
+                        help="disparity method (default %(default)s)")
+    parser.add_argument("--quiet", "-q", action="store_true", help="no per-frame lines")
+    parser.set_defaults(func=run)
+
+
+def csv_text(results):
+    """CSV text: header + one row per trusted frame (untrusted frames are left out)."""
+    lines = [HEADER]
+    for r in results:
+        if r.trusted:
+            q = r.quality[r.moving]
+            lines.append(f"{r.t:.9f},{r.planar[0]:.9f},{r.planar[1]:.9f},{r.planar[2]:.9f},{q.fitness:.4f},{q.rmse:.6g},{q.points},{q.source}")
+    return "\n".join(lines) + "\n"
+
+
+def write_atomic(path, text):
+    folder = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-", suffix=os.path.basename(path))
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def run(args):
+    scene = load_scene(args.scene)
+    config = TrackerConfig(stereo_method=args.stereo)
+
+    def show(r):
+        if not args.quiet:
+            q = r.quality[r.moving]
+            pose = "untrusted (left out)" if not r.trusted else f"x={r.planar[0]:.5f} y={r.planar[1]:.5f} theta={r.planar[2]:.5f}"
+            print(f"t={r.t:.3f} {pose} fitness={q.fitness:.3f} points={q.points} {q.source}", flush=True)
+
+    results, bag = track_bag(args.bag, scene, config, on_frame=show)
+    write_atomic(args.output, csv_text(results))
+    kept = sum(r.trusted for r in results)
+    print(f"wrote {args.output}: {kept} of {len(results)} frames trusted")
+    if bag.damage:
+        raise InputError(args.bag, None, f"{bag.damage}; the {len(results)} frames before it were tracked")
+    return 0

@@ -1,0 +1,148 @@
+"""Part models and Open3D registration: point-to-plane ICP and FPFH + RANSAC.
+
+ICP runs scene -> model: the scene crop is the *source* and the model (sampled from the
+prism, exact normals) the *target*, so point-to-plane needs no scene normals and the
+KD-tree built inside each call is the small model's. Thresholds derive from
+``VOXEL_M`` (Open3D pipeline convention).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+import open3d as o3d
+
+from apo_perception.prisms import sample_surface
+
+reg = o3d.pipelines.registration
+
+VOXEL_M = 0.002  # global registration voxel
+FPFH_RADIUS_M = 5 * VOXEL_M
+NORMAL_RADIUS_M = 2.5 * VOXEL_M
+RANSAC_DIST_M = 1.5 * VOXEL_M
+RANSAC_ITERATIONS = 60000
+
+
+def cloud(points, normals=None):
+    """An Open3D point cloud from (N, 3) arrays."""
+    pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.asarray(points, np.float64)))
+    if normals is not None:
+        pc.normals = o3d.utility.Vector3dVector(np.asarray(normals, np.float64))
+    return pc
+
+
+@dataclass
+class PartModel:
+    """Surface samples of one prism in its own frame (points, normals) and its FPFH model."""
+
+    prism: object
+    points: np.ndarray
+    normals: np.ndarray
+    _global: tuple = None
+
+    @classmethod
+    def build(cls, prism):
+        pts, nrm = sample_surface(prism)
+        return cls(prism, pts, nrm)
+
+    def visible(self, T_cam_part):
+        """Indices of model points whose normal faces the camera at pose ``T_cam_part``."""
+        R, t = T_cam_part[:3, :3], T_cam_part[:3, 3]
+        p = self.points @ R.T + t
+        n = self.normals @ R.T
+        return np.nonzero(np.einsum("ij,ij->i", n, -p) > 0)[0]
+
+    def global_model(self):
+        """(downsampled cloud with normals, FPFH) for global registration, built once."""
+        if self._global is None:
+            pc = cloud(self.points, self.normals).voxel_down_sample(VOXEL_M)
+            fpfh = reg.compute_fpfh_feature(pc, o3d.geometry.KDTreeSearchParamHybrid(radius=FPFH_RADIUS_M, max_nn=100))
+            self._global = (pc, fpfh)
+        return self._global
+
+
+@dataclass(frozen=True)
+class Fit:
+    """A registration result: ``T_ref_part`` (4, 4), fitness, inlier RMSE [m], source points."""
+
+    T: np.ndarray
+    fitness: float
+    rmse: float
+    points: int
+
+
+COARSE_TO_FINE = (4.0, 2.0, 1.0)  # correspondence distances, multiples of the final one
+
+
+def icp(model, scene_pts, T_ref_part, max_corr, iterations, model_idx=None, scales=COARSE_TO_FINE):
+    """Coarse-to-fine point-to-plane ICP of ``scene_pts`` (reference frame) onto the model.
+
+    ``T_ref_part`` is the initial part pose; returns the refined one as a ``Fit``
+    (fitness and RMSE at the final distance ``max_corr``). A robust Tukey kernel
+    (width = the stage's distance) keeps clutter from dragging the fit.
+    """
+    idx = slice(None) if model_idx is None else model_idx
+    target = cloud(model.points[idx], model.normals[idx])
+    source = cloud(scene_pts)
+    T = np.linalg.inv(T_ref_part)
+    res = None
+    for s in scales:
+        d = max_corr * s
+        res = reg.registration_icp(
+            source, target, d, T,
+            reg.TransformationEstimationPointToPlane(reg.TukeyLoss(k=d)),
+            reg.ICPConvergenceCriteria(relative_fitness=1e-7, relative_rmse=1e-7, max_iteration=iterations),
+        )
+        T = np.asarray(res.transformation)
+    return Fit(np.linalg.inv(T), float(res.fitness), float(res.inlier_rmse), len(scene_pts))
+
+
+def global_register(model, scene_pts, seed=0):
+    """FPFH + RANSAC pose ``T_ref_part`` of the model in a scene crop (reference frame), or None."""
+    if len(scene_pts) < 30:
+        return None
+    o3d.utility.random.seed(int(seed))
+    pc = cloud(scene_pts).voxel_down_sample(VOXEL_M)
+    if len(pc.points) < 30:
+        return None
+    pc.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=NORMAL_RADIUS_M, max_nn=30))
+    fpfh = reg.compute_fpfh_feature(pc, o3d.geometry.KDTreeSearchParamHybrid(radius=FPFH_RADIUS_M, max_nn=100))
+    mpc, mfpfh = model.global_model()
+    res = reg.registration_ransac_based_on_feature_matching(
+        pc, mpc, fpfh, mfpfh, True, RANSAC_DIST_M,
+        reg.TransformationEstimationPointToPoint(False), 3,
+        [reg.CorrespondenceCheckerBasedOnEdgeLength(0.9), reg.CorrespondenceCheckerBasedOnDistance(RANSAC_DIST_M)],
+        reg.RANSACConvergenceCriteria(RANSAC_ITERATIONS, 0.999),
+    )
+    if res.fitness <= 0:
+        return None
+    return np.linalg.inv(np.asarray(res.transformation))
+
+
+def evaluate(model, scene_pts, T_ref_part, max_corr):
+    """(fitness, inlier RMSE) of scene points against the model at a given pose."""
+    if len(scene_pts) == 0:
+        return 0.0, float("nan")
+    res = reg.evaluate_registration(cloud(scene_pts), cloud(model.points), max_corr, np.linalg.inv(T_ref_part))
+    return float(res.fitness), float(res.inlier_rmse)
+
+
+def fixture_model(fixed_models, seam_m=0.0005):
+    """One rigid model of all fixed parts (world frame), without wall samples on seams.
+
+    A wall sample whose point just outside it lies inside another fixed part is hidden
+    (the parts touch there) and would attract the neighbour's points.
+    """
+    import shapely
+
+    polys = [shapely.Polygon(m.prism.polygon) for m in fixed_models]
+    pts, nrm = [], []
+    for k, m in enumerate(fixed_models):
+        probe = m.points[:, :2] + seam_m * m.normals[:, :2]
+        hidden = np.zeros(len(m.points), bool)
+        wall = np.abs(m.normals[:, 2]) < 0.5
+        for j, poly in enumerate(polys):
+            if j != k:
+                hidden |= wall & shapely.contains_xy(poly.buffer(1e-6), probe[:, 0], probe[:, 1])
+        pts.append(m.points[~hidden])
+        nrm.append(m.normals[~hidden])
+    return PartModel(None, np.concatenate(pts), np.concatenate(nrm))

@@ -1,0 +1,69 @@
+"""Track a stereo bag end to end: bag frames -> ``Tracker`` -> per-frame results.
+
+The scene comes from the caller (``apo track --scene``); the bag's own ``scene`` topic
+supplies ``initial_pose`` / ``moving_height`` when the given scene lacks them. The
+initial pose is rough (a prior, never a later frame's truth); without one the first
+frame is registered globally.
+"""
+
+import numpy as np
+
+from apo_contacts.errors import InputError
+from apo_contacts.scene import scene_from_json
+from apo_perception.bagio import StereoBag
+from apo_perception.stereo import rectify, rectify_maps
+from apo_perception.tracker import Tracker, TrackerConfig
+
+
+def _merge_scene(scene, bag_scene_json):
+    extra = dict(scene.extra)
+    for key in ("initial_pose", "moving_height"):
+        if key not in extra and bag_scene_json and key in bag_scene_json:
+            extra[key] = bag_scene_json[key]
+    data = dict(scene.to_json(), **extra)
+    return scene_from_json(data, source="scene")
+
+
+def track_bag(bag_path, scene, config=None, on_frame=None):
+    """Track every frame of a stereo bag; returns (list of FrameResult, StereoBag).
+
+    ``on_frame(result)`` is called per frame. Frames before a damaged part of the file
+    are tracked; ``bag.damage`` then names the problem (the caller decides the exit).
+    """
+    config = config or TrackerConfig()
+    bag = StereoBag(bag_path)
+    tracker, maps, results = None, None, []
+    for frame in bag.frames():
+        if tracker is None:
+            if bag.scene_json and bag.scene_json.get("name") not in (None, scene.name):
+                raise InputError(bag_path, "scene", f"bag records scene {bag.scene_json.get('name')!r}, not {scene.name!r}")
+            scene = _merge_scene(scene, bag.scene_json)
+            init = scene.extra.get("initial_pose")
+            if init is not None and (len(init) != 3 or not np.all(np.isfinite(init))):
+                raise InputError("scene", "initial_pose", "must be [x, y, theta]")
+            size = (bag.rig.width, bag.rig.height)
+            maps = [rectify_maps(i["k"], i["d"], i["r"], i["p"], size) for i in (bag.left_info, bag.right_info)]
+            tracker = Tracker(scene, bag.rig, config, initial_pose=init)
+        if frame.left.shape != (bag.rig.height, bag.rig.width):
+            raise InputError(bag_path, f"t={frame.t:.3f}", f"image {frame.left.shape[::-1]} differs from camera_info size")
+        res = tracker.step(frame.t, rectify(frame.left, maps[0]), rectify(frame.right, maps[1]))
+        results.append(res)
+        if on_frame:
+            on_frame(res)
+    return results, bag
+
+
+def planar_truth(bag, part, times):
+    """Ground-truth (x, y, theta) of ``part`` at ``times`` (NaN where the bag has none)."""
+    from apo_perception.tracker import planar_from_matrix
+
+    gt = bag.ground_truth.get(part, {})
+    out = np.full((len(times), 3), np.nan)
+    for i, t in enumerate(times):
+        T = gt.get(t)
+        if T is None:
+            near = [k for k in gt if abs(k - t) < 1e-6]
+            T = gt[near[0]] if near else None
+        if T is not None:
+            out[i] = planar_from_matrix(T)[0]
+    return out
