@@ -22,7 +22,8 @@ EXPECTED = {
         S("ve peg/v0 left/e2"),
         S("ev peg/e3 left/v2"),
         S("ev peg/e3 left/v2", "ve peg/v1 right/e3"),
-        S("ve peg/v0 floor/e2", "ve peg/v1 right/e3"),
+        S("ve peg/v1 right/e3"),
+        S("ee peg/e1 right/e3"),
         S("ee peg/e0 floor/e2"),
     ],
     "peg-in-hole-tilted": [
@@ -30,15 +31,15 @@ EXPECTED = {
         S("ev peg/e0 right/v3"),
         S("ev peg/e0 right/v3", "ev peg/e3 left/v2"),
         S("ev peg/e3 left/v2", "ve peg/v1 right/e3"),
-        S("ve peg/v0 floor/e2", "ve peg/v1 right/e3"),
+        S("ve peg/v1 right/e3"),
+        S("ee peg/e1 right/e3"),
         S("ee peg/e0 floor/e2"),
     ],
     "ladder": [
         S(),
         S("ve rod/v0 corner/e2"),
         S("ve rod/v0 corner/e2", "ve rod/v3 corner/e3"),
-        S("ve rod/v0 corner/e2"),
-        S("ve rod/v0 corner/e2"),
+        S("ve rod/v0 corner/e2"),  # pull-away and tip-over: two legs, one contact state
         S("ee rod/e3 corner/e2"),
     ],
     "corner-pivot": [S(), S("ve plate/v0 step/e2"), S("vv plate/v0 step/v2"), S("ee plate/e0 step/e1")],
@@ -63,7 +64,10 @@ def demo(request):
 
 def test_segment_sequence(demo):
     assert [s.contacts for s in demo.true_segments] == EXPECTED[demo.motion.name]
-    assert [s.contacts for s in demo.legs] == EXPECTED[demo.motion.name]  # every leg has frames at 160
+    # every leg has frames at 160; consecutive legs with one contact set form one segment
+    legs = [s.contacts for s in demo.legs]
+    assert [c for i, c in enumerate(legs) if i == 0 or c != legs[i - 1]] == EXPECTED[demo.motion.name]
+    assert sum(s.last - s.first + 1 for s in demo.true_segments) == len(demo.t)
 
 
 def test_continuity_and_exact_contacts(demo):

@@ -22,7 +22,8 @@ EXPECTED = [
     frozenset({C("ve", "peg/v0", "left/e2")}),
     frozenset({C("ev", "peg/e3", "left/v2")}),
     frozenset({C("ev", "peg/e3", "left/v2"), C("ve", "peg/v1", "right/e3")}),
-    frozenset({C("ve", "peg/v0", "floor/e2"), C("ve", "peg/v1", "right/e3")}),
+    frozenset({C("ve", "peg/v1", "right/e3")}),
+    frozenset({C("ee", "peg/e1", "right/e3")}),
     frozenset({C("ee", "peg/e0", "floor/e2")}),
 ]
 
@@ -56,8 +57,8 @@ def test_legs_are_continuous_and_contacts_hold(demo):
             g, _ = stack_constraints(table, s.contacts, np.vstack([s.start, s.end]))
             assert np.max(np.abs(g)) < 1e-9
         for i in range(s.first, s.last + 1):
-            at_start = abs(demo.t[i] - s.t_start) < 1e-12  # a frame exactly at a transition holds both sets
-            assert demo.true_contacts[i] == s.contacts or (at_start and s.contacts <= demo.true_contacts[i])
+            assert demo.true_contacts[i] == s.contacts
+            assert demo.at_transition[i] == (i > 0 and abs(demo.t[i] - s.t_start) < 1e-12)
 
 
 def test_dense_path_is_smooth_penetration_free_and_exact():
@@ -103,7 +104,7 @@ def test_outliers_are_flagged_and_larger():
 def test_rate_sampling():
     scene, motion = load_builtin("peg-in-hole")
     d = generate(scene, motion, 1, rate=50.0)
-    assert len(d.t) == 351 and d.t[-1] == pytest.approx(7.0)
+    assert len(d.t) == 411 and d.t[-1] == pytest.approx(8.2)
     np.testing.assert_allclose(np.diff(d.t), 0.02)
 
 
@@ -115,7 +116,7 @@ def test_writers(demo):
     row = [float(v) for v in lines[5].split(",")[:4]]
     np.testing.assert_allclose(row, [demo.t[4], *demo.observed[4]], atol=1e-9)
     truth = truth_json(demo)
-    assert len(truth["frames"]) == 64 and len(truth["segments"]) == 6
+    assert len(truth["frames"]) == 64 and len(truth["segments"]) == 7
     assert truth["segments"][3]["contacts"] == [
         {"kind": "ev", "moving": "peg/e3", "fixed": "left/v2"},
         {"kind": "ve", "moving": "peg/v1", "fixed": "right/e3"},

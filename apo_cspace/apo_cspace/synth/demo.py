@@ -5,7 +5,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from apo_contacts.contacts import reduce_contacts
 from apo_contacts.features import FeatureTable
 from apo_cspace.synth.check import validate
 from apo_cspace.synth.path import solve_motion
@@ -31,7 +30,14 @@ class Segment:
 
 @dataclass
 class Demo:
-    """A generated demonstration; poses are (N, 3) arrays of (x [m], y [m], theta [rad])."""
+    """A generated demonstration; poses are (N, 3) arrays of (x [m], y [m], theta [rad]).
+
+    ``true_contacts[i]`` is the declared contact set of the leg frame i belongs to (legs own
+    [t_start, t_end), the last leg also its end); it equals the geometric contact set except
+    at frames exactly at a transition (``at_transition``), which also touch the previous leg's
+    contacts. ``true_segments`` are the contact-state segments in time order: the legs that have
+    frames, consecutive legs with the same set merged.
+    """
 
     scene: object
     motion: object
@@ -45,6 +51,7 @@ class Demo:
     sigma_xy: float = 0.0
     sigma_theta: float = 0.0
     seed: object = None
+    at_transition: np.ndarray = None  # (N,) bool: frame exactly at a leg boundary (holds both legs' contacts)
 
 
 def min_jerk(tau):
@@ -101,11 +108,10 @@ def generate(
         if np.any(sel):
             lam = p.lam_end * min_jerk((t[sel] - starts[k]) / p.leg.duration)
             poses[sel] = p.pose(lam)
+    # a frame belongs to the leg that starts at or before it; one exactly at a transition (a
+    # c-space vertex/edge where legs meet) gets the later leg's set and is flagged
     contacts = [paths[k].leg.contacts for k in leg_of]
-    for i, ti in enumerate(t):  # a frame exactly at a transition holds both legs' contacts
-        k = leg_of[i]
-        if k > 0 and abs(ti - starts[k]) < 1e-12:
-            contacts[i] = reduce_contacts(paths[k - 1].leg.contacts | paths[k].leg.contacts, table)
+    at_transition = np.array([k > 0 and abs(ti - starts[k]) < 1e-12 for ti, k in zip(t, leg_of, strict=True)])
     validate(table, motion, paths, starts, t, poses, leg_of)
     legs = []
     for k, p in enumerate(paths):
@@ -124,11 +130,35 @@ def generate(
                 p.end.copy(),
             )
         )
-    segments = [s for s in legs if s.first >= 0]
+    segments = []  # consecutive legs with the same contact set make one segment
+    for s in legs:
+        if s.first < 0:
+            continue
+        if segments and segments[-1].contacts == s.contacts:
+            prev = segments[-1]
+            segments[-1] = Segment(
+                prev.leg, prev.name, prev.contacts, prev.first, s.last, prev.t_start, s.t_end, prev.start, s.end
+            )
+        else:
+            segments.append(s)
     noise = np.column_stack([rng.normal(0, sigma_xy, (len(t), 2)), rng.normal(0, sigma_theta, len(t))])
     outlier = np.zeros(len(t), dtype=bool)
     n_out = int(round(outliers * len(t)))
     if n_out:
         outlier[rng.choice(len(t), n_out, replace=False)] = True
         noise[outlier] *= outlier_scale
-    return Demo(scene, motion, t, poses, contacts, segments, poses + noise, outlier, legs, sigma_xy, sigma_theta, seed)
+    return Demo(
+        scene,
+        motion,
+        t,
+        poses,
+        contacts,
+        segments,
+        poses + noise,
+        outlier,
+        legs,
+        sigma_xy,
+        sigma_theta,
+        seed,
+        at_transition,
+    )

@@ -112,6 +112,7 @@ def truth_json(demo):
                 "pose": demo.true_poses[i].tolist(),
                 "observed": demo.observed[i].tolist(),
                 "outlier": bool(demo.outlier[i]),
+                "transition": bool(demo.at_transition[i]),
                 "contacts": _contacts_json(demo.true_contacts[i]),
             }
             for i in range(len(demo.t))
