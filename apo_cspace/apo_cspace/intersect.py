@@ -22,6 +22,11 @@ AP_TOL = 1e-10  # m: alternating projection stops when the two projections are t
 AP_MAX_CYCLES = 2000
 NUMERIC_TOL = 1e-9  # m: the numeric search calls two features met when this close
 _LM_STEPS = 200
+# Observations per side that place a transition. Demonstrations slow down and speed up around
+# contact changes, so only the nearest few follow a line in time: on the bundled synthetic
+# demos (6 seeds, 132 transitions) the median error was 0.15 mm with 2 a side, 0.26 mm with 3,
+# 0.86 mm with 5, against 0.58 mm for the last observation itself.
+FIT_WINDOW = 2
 
 
 @dataclass
@@ -35,7 +40,19 @@ class APResult:
 
 
 def transition_point(
-    table, feat_a, feat_b, obs_a, obs_b, t_a=None, t_b=None, cache=None, cross_check=False, tol=AP_TOL, max_cycles=AP_MAX_CYCLES
+    table,
+    feat_a,
+    feat_b,
+    obs_a,
+    obs_b,
+    t_a=None,
+    t_b=None,
+    cache=None,
+    cross_check=False,
+    tol=AP_TOL,
+    max_cycles=AP_MAX_CYCLES,
+    fit="line",
+    window=FIT_WINDOW,
 ):
     """The configuration (3,) where a segment on ``feat_a`` ends and the next on ``feat_b`` starts.
 
@@ -46,6 +63,9 @@ def transition_point(
     t_a, t_b : optional times of those observations (s); uniform spacing is assumed without them.
     cache : optional FeatureCache for the union feature.
     cross_check : also run the alternating projection next to the closed form (reported in info).
+    fit : "line" (one line in time through both sides), "kink" (one slope per side, shared value
+        at the transition) or "mean" (average of the two sides' means).
+    window : observations per side used for the fit (the nearest ones); None uses all given.
 
     Returns
     -------
@@ -56,12 +76,14 @@ def transition_point(
     """
     obs_a, obs_b = as_poses(obs_a), as_poses(obs_b)
     ta, tb, t_star = _times(len(obs_a), len(obs_b), t_a, t_b)
-    q_ref = fit_at_transition(ta, obs_a, tb, obs_b, t_star)
+    if window is not None:
+        obs_a, ta, obs_b, tb = obs_a[-window:], ta[-window:], obs_b[:window], tb[:window]
+    q_ref = fit_at_transition(ta, obs_a, tb, obs_b, t_star, fit)
     union = reduce_contacts(feat_a.contacts | feat_b.contacts, table)
     info = {"union": format_contact_set(union), "feature": None, "cycles": 0}
     feat_u = _union_feature(table, union, feat_a, feat_b, cache)
     if feat_u is not None:
-        q = _on_feature(feat_u, ta, obs_a, tb, obs_b, t_star, q_ref)
+        q = _on_feature(feat_u, ta, obs_a, tb, obs_b, t_star, q_ref, fit)
         info.update(method="closed-form", feature=feat_u.kind)
         if cross_check:
             ap = alternating_projection(feat_a, feat_b, q_ref, tol, max_cycles)
@@ -92,7 +114,7 @@ def _times(ka, kb, t_a, t_b):
     return ta, tb, 0.5 * (ta[-1] + tb[0])
 
 
-def fit_at_transition(ta, ya, tb, yb, t_star):
+def fit_at_transition(ta, ya, tb, yb, t_star, fit="kink"):
     """Value (d,) at t_star of a line in time through ya (Ka, d) then yb (Kb, d), kinked at t_star.
 
     With at least two samples on each side the two slopes are independent (the motion often
@@ -101,7 +123,9 @@ def fit_at_transition(ta, ya, tb, yb, t_star):
     ya, yb = np.atleast_2d(ya), np.atleast_2d(yb)
     y = np.concatenate([ya, yb])
     dt = np.concatenate([ta, tb]) - t_star
-    if len(ya) >= 2 and len(yb) >= 2:
+    if fit == "mean":
+        return 0.5 * (ya.mean(axis=0) + yb.mean(axis=0)) if len(ya) and len(yb) else y.mean(axis=0)
+    if fit == "kink" and len(ya) >= 2 and len(yb) >= 2:
         side = np.r_[np.ones(len(ya)), np.zeros(len(yb))]
         x = np.column_stack([np.ones(len(y)), dt * side, dt * (1 - side)])
     elif len(y) >= 2 and np.ptp(dt) > 0:
@@ -123,13 +147,13 @@ def _union_feature(table, union, feat_a, feat_b, cache):
         return None
 
 
-def _on_feature(feat, ta, obs_a, tb, obs_b, t_star, q_ref):
+def _on_feature(feat, ta, obs_a, tb, obs_b, t_star, q_ref, fit):
     """The union feature's point at the transition, its free parameters fitted from both sides."""
     if feat.dimension == 0:
         return feat.project(q_ref)[0]
     if feat.dimension == 3:
         return q_ref
-    u = fit_at_transition(ta, feat.params(obs_a), tb, feat.params(obs_b), t_star)
+    u = fit_at_transition(ta, feat.params(obs_a), tb, feat.params(obs_b), t_star, fit)
     q = feat.point(u[None, :])[0]
     q[2] = unwrap_to(q[2], q_ref[2])
     return q

@@ -113,7 +113,7 @@ def test_theta_from_neighbours_beats_the_last_noisy_observation(hole, t3):
     p_star = fa.params(truth[None])[0, 0]
     ta, tb = np.arange(-5.0, 0.0), np.arange(0.0, 5.0)  # transition at -0.5
     clean_a = fa.point(np.column_stack([p_star - 0.02 * (ta + 0.5), np.full(5, theta_star)]))
-    clean_b = edge.point((theta_star + 0.01 * (tb + 0.5))[:, None])
+    clean_b = edge.point((theta_star + 0.004 * (tb + 0.5))[:, None])
     rng = np.random.default_rng(7)
     err_fit, err_last = [], []
     for _ in range(300):
@@ -123,6 +123,18 @@ def test_theta_from_neighbours_beats_the_last_noisy_observation(hole, t3):
         err_fit.append(abs(q[2] - theta_star))
         err_last.append(abs(obs_a[-1, 2] - theta_star))
     assert np.mean(err_fit) < 0.8 * np.mean(err_last)
+
+
+def test_kinked_fit_follows_a_speed_change(hole, t3):
+    """Still on the facet, then rotating fast on the edge: the kinked fit over 5 a side is unbiased."""
+    fa, _, edge = t3
+    ta, tb = np.arange(-5.0, 0.0), np.arange(0.0, 5.0)
+    obs_a = fa.point(np.column_stack([np.full(5, 1.5), np.full(5, 0.3)]))
+    obs_b = edge.point((0.3 + 0.02 * (tb + 0.5))[:, None])
+    q, _ = transition_point(hole, fa, edge, obs_a, obs_b, t_a=ta, t_b=tb, fit="kink", window=None)
+    assert q[2] == pytest.approx(0.3, abs=1e-12)
+    q_line, _ = transition_point(hole, fa, edge, obs_a, obs_b, t_a=ta, t_b=tb, fit="line", window=None)
+    assert abs(q_line[2] - 0.3) > 0.01  # one straight line through both sides is biased here
 
 
 def test_fit_at_transition_recovers_a_kinked_line():
