@@ -28,6 +28,6 @@ setup(
             "demo-record = apo_perception.cli_record:register",
             "track = apo_perception.cli_track:register",
         ],
-        "apo.bench": [],
+        "apo.bench": ["perception = apo_perception.bench:register"],
     },
 )

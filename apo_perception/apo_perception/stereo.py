@@ -82,6 +82,18 @@ class Matcher:
         return disp
 
 
+def drop_discontinuities(disp, jump_px=3.0, radius=2):
+    """NaN out pixels within ``radius`` of a disparity jump > ``jump_px`` (block-matching
+    fattens foreground surfaces by half a window there)."""
+    k = np.ones((2 * radius + 1, 2 * radius + 1), np.uint8)
+    valid = np.isfinite(disp)
+    hi = cv2.dilate(np.where(valid, disp, 0.0).astype(np.float32), k)
+    lo = cv2.erode(np.where(valid, disp, 1e4).astype(np.float32), k)
+    out = disp.copy()
+    out[valid & (hi - lo > jump_px)] = np.nan
+    return out
+
+
 def backproject(rig, disp, mask=None):
     """Points (N, 3) in the left optical frame from disparity, with their pixels (N, 2)."""
     valid = np.isfinite(disp) & (disp > 0)

@@ -25,7 +25,8 @@ import shapely
 from apo_perception.camera import pose_matrix, transform_points
 from apo_perception.icp import PartModel, evaluate, fixture_model, global_register, icp
 from apo_perception.prisms import scene_prisms
-from apo_perception.stereo import Matcher, StereoConfig, backproject, disparity_range
+from apo_perception.planar import refine_planar
+from apo_perception.stereo import Matcher, StereoConfig, backproject, disparity_range, drop_discontinuities
 
 GRID_CELL_M = 0.0005
 
@@ -44,12 +45,15 @@ class TrackerConfig:
     max_fixed_points: int = 2500
     max_moving_points: int = 5000
     min_points: int = 200
-    min_fitness: float = 0.7
+    min_fitness: float = 0.93
     max_rmse_m: float = 0.0012
     max_tilt_deg: float = 2.0
     max_height_m: float = 0.002
     max_step_m: float = 0.03  # larger jumps between trusted frames are not believed by ICP
     global_attempts: int = 3
+    jump_px: float = 3.0  # disparity jumps: pixels next to them are dropped
+    planar_refine: bool = True
+    max_refine_shift_m: float = 0.002
     seed: int = 0
 
 
@@ -210,7 +214,7 @@ class Tracker:
         boxes = [self.work_box] if pred is None else [self._fixed_box(), self._moving_box(pred, c.moving_margin_m)]
         disp = self.matcher.compute(left, right, *self._window(boxes))
         t1 = time.perf_counter()
-        cam_pts, _ = backproject(self.rig, disp)
+        cam_pts, _ = backproject(self.rig, drop_discontinuities(disp, c.jump_px))
         world = transform_points(self.T_world_cam, cam_pts)
         z = world[:, 2]
         keep = (z > c.table_clear_m) & (z < self.height + 0.003)
@@ -249,6 +253,8 @@ class Tracker:
             fit, planar, source = self._reacquire(free)
         t5 = time.perf_counter()
         name = self.moving.prism.name
+        if fit is not None and c.planar_refine:
+            planar = self._refine(free, planar)
         if fit is not None:
             planar = self._unwrap(planar)
             res.planar = planar
@@ -263,6 +269,18 @@ class Tracker:
             "global": 1e3 * (t5 - t4),
         }
         return res
+
+    def _refine(self, free, planar):
+        """Planar (x, y, theta) from the wall points near the fitted pose (see ``planar``)."""
+        box = self._moving_box(planar, 0.004)
+        inbox = np.all((free[:, :2] >= box[0, :2]) & (free[:, :2] <= box[-1, :2]), axis=1)
+        out = refine_planar(self.moving.prism.polygon, self.height, free[inbox], planar)
+        if out is None:
+            return planar
+        q = out[0]
+        if np.hypot(*(q[:2] - planar[:2])) > self.config.max_refine_shift_m or abs(_wrap(q[2] - planar[2])) > 0.03:
+            return planar
+        return q
 
     def _fixed_box(self):
         pts = np.concatenate([b.polygon for b in self.scene.fixed])
@@ -288,28 +306,51 @@ class Tracker:
             res.quality[name] = Quality(q[0], q[1], len(part), ok and len(part) > 0)
 
     def _reacquire(self, free):
-        """Global registration of the moving part in the working volume (the points off the fixture)."""
+        """Global registration of the moving part in the working volume (the points off the fixture).
+
+        Each RANSAC result and its half-turn about the footprint centroid (symmetric parts
+        match both ways) is refined by ICP on the local crop and gated; the best fitness
+        wins, ties broken by closeness to the last trusted pose.
+        """
         c = self.config
         best = None
+        centroid = self.moving.prism.polygon.mean(axis=0)
+        half_turn = pose_matrix(*(centroid - _rot(math.pi) @ centroid), math.pi)
         for k in range(c.global_attempts):
             T = global_register(self.moving, free, seed=c.seed + k)
             if T is None:
                 continue
-            fit = icp(self.moving, _subsample(free, 4 * c.max_moving_points, self.rng), T, c.max_corr_m, c.icp_iterations)
-            # refine on the local crop around the found pose (the whole volume holds other clutter)
-            pose, _, _ = planar_from_matrix(fit.T)
-            box = self._moving_box(pose, c.moving_margin_m)
-            inbox = np.all((free[:, :2] >= box[0, :2]) & (free[:, :2] <= box[-1, :2]), axis=1)
-            fit = icp(self.moving, _subsample(free[inbox], c.max_moving_points, self.rng), fit.T, c.max_corr_m, c.icp_iterations)
-            ok, planar = self._gate(fit, fit.T)
-            if not ok:
-                continue
-            score = fit.fitness - (0.0 if self.last is None else 0.1 * abs(_wrap(planar[2] - self.last[2])))
-            if best is None or score > best[0]:
-                best = (score, fit, planar)
+            for T0 in (T, T @ half_turn):
+                fit = self._local_fit(free, T0)
+                if fit is None:
+                    continue
+                ok, planar = self._gate(fit, fit.T)
+                if not ok:
+                    continue
+                score = round(fit.fitness, 2)
+                if self.last is not None:
+                    score -= 0.02 * abs(_wrap(planar[2] - self.last[2])) + 0.2 * np.hypot(*(planar[:2] - self.last[:2]))
+                if best is None or score > best[0]:
+                    best = (score, fit, planar)
         if best is None:
             return None, None, "none"
         return best[1], best[2], "global"
+
+    def _local_fit(self, free, T0):
+        """ICP from a 4x4 world pose on the crop around it (twice: the crop follows the fit)."""
+        c = self.config
+        fit = None
+        for _ in range(2):
+            pose, _, tilt = planar_from_matrix(T0)
+            if tilt > math.radians(30):
+                return None
+            box = self._moving_box(pose, c.moving_margin_m)
+            inbox = np.all((free[:, :2] >= box[0, :2]) & (free[:, :2] <= box[-1, :2]), axis=1)
+            if inbox.sum() < c.min_points:
+                return None
+            fit = icp(self.moving, _subsample(free[inbox], c.max_moving_points, self.rng), T0, c.max_corr_m, c.icp_iterations)
+            T0 = fit.T
+        return fit
 
     def _unwrap(self, planar):
         if self.last is not None:

@@ -1,0 +1,86 @@
+"""``apo bench perception``: tracker accuracy vs ground truth and throughput with the stage split.
+
+Runs the tracker over each stereo bag (default: the bundled ``bags/*_stereo``), prints
+planar pose errors (median / p95, trusted frames only), the share of frames trusted, the
+contact-state agreement (contacts detected from the tracked poses vs the true poses'
+exact contacts) and frames/s with the per-stage medians (disparity, cloud, icp, global).
+"""
+
+from pathlib import Path
+
+import numpy as np
+
+from apo_contacts.scene import scene_from_json
+from apo_perception.evaluate import accuracy, stage_medians
+from apo_perception.track import planar_truth, track_bag
+from apo_perception.tracker import TrackerConfig
+
+BAGS = Path(__file__).resolve().parents[2] / "bags"
+
+
+def register(parser):
+    """Stereo tracker: planar pose error vs ground truth, frames/s and the per-stage split."""
+    parser.add_argument("bags", nargs="*", help="stereo bags (default: bags/*_stereo)")
+    parser.add_argument("--stereo", choices=("bm", "sgbm"), default=TrackerConfig.stereo_method)
+    parser.set_defaults(func=run)
+
+
+def contact_agreement(scene, results, bag):
+    """(frames whose detected contact set equals the true one, frames compared)."""
+    try:
+        from apo_contacts.detect import detect_contacts, true_contacts
+        from apo_contacts.features import FeatureTable
+    except ImportError:
+        return None
+    trusted = [r for r in results if r.trusted]
+    if not trusted:
+        return 0, 0
+    table = FeatureTable(scene)
+    est = np.array([r.planar for r in trusted])
+    truth = planar_truth(bag, scene.moving.name, [r.t for r in trusted])
+    ok = np.all(np.isfinite(truth), axis=1)
+    a = detect_contacts(table, est[ok], scene.tolerances)
+    b = true_contacts(table, truth[ok])
+    return sum(x == y for x, y in zip(a, b, strict=True)), int(ok.sum())
+
+
+def _scene_of(bag_path):
+    from apo_perception.bagio import StereoBag
+
+    bag = StereoBag(bag_path)
+    for _ in bag.frames():
+        break
+    return scene_from_json(bag.scene_json, source=f"{bag_path}: scene")
+
+
+def run(args):
+    from apo_contacts.cli_bench import machine_line
+
+    paths = [Path(p) for p in args.bags] or sorted(p for p in BAGS.glob("*_stereo") if p.is_dir())
+    print(machine_line())
+    if not paths:
+        print(f"no stereo bags in {BAGS}")
+        return 2
+    config = TrackerConfig(stereo_method=args.stereo)
+    print(f"stereo {config.stereo_method}; errors over trusted frames; times are medians per frame")
+    for path in paths:
+        scene = _scene_of(path)
+        results, bag = track_bag(path, scene, config)
+        s = accuracy(results, bag).summary()
+        st = stage_medians(results)
+        size = f"{bag.rig.width}x{bag.rig.height}" if bag.rig else "?"
+        print(f"{path.name}: {s['frames']} frames {size}, trusted {s['trusted']}")
+        if s["trusted"]:
+            print(f"  position error median {s['pos_median_mm']:.3f} mm  p95 {s['pos_p95_mm']:.3f} mm")
+            print(f"  theta error    median {s['theta_median_deg']:.3f} deg p95 {s['theta_p95_deg']:.3f} deg")
+        agree = contact_agreement(scene, results, bag)
+        if agree:
+            print(f"  contact sets equal to the truth: {agree[0]}/{agree[1]} frames")
+        split = "  ".join(f"{k} {v:.1f}" for k, v in st.items() if k != "total")
+        tracked = [sum(r.stage_ms.values()) for r in results if r.stage_ms.get("global", 0.0) < 1.0]
+        fps = 1000.0 / np.median(tracked) if tracked else float("nan")
+        print(f"  {fps:.1f} frames/s while tracking (median {np.median(tracked):.1f} ms); all frames median {st['total']:.1f} ms")
+        print(f"  stage ms: {split}")
+        if bag.damage:
+            print(f"  damage: {bag.damage}")
+    return 0

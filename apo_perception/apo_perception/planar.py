@@ -1,0 +1,67 @@
+"""Planar refinement: the moving part's (x, y, theta) from its side-wall points.
+
+The part lies on the assembly plane, so its pose there has three degrees of freedom.
+After the 6-DoF ICP, the scene points on the prism's side walls (world frame, the plane
+from the fixed parts) are fitted to the exact walls (polygon edges, not samples) by a
+robust Gauss-Newton in (x, y, theta): a small tilt of the 6-DoF fit no longer leaks
+into the planar pose. Top-face points carry no planar information and are not used.
+"""
+
+import numpy as np
+
+WALL_BAND_M = 0.002  # a point within this of a wall (and beside it) is a wall point
+TUKEY_M = 0.0012
+TOP_CLEAR_M = 0.0015  # points closer than this to the top face are top-face points
+MIN_WALL_POINTS = 60
+
+
+def _rot(th):
+    c, s = np.cos(th), np.sin(th)
+    return np.array([[c, -s], [s, c]])
+
+
+def wall_residuals(polygon, pts, pose, band=WALL_BAND_M):
+    """Signed distances (K,) of wall points to their nearest wall, and the Jacobian (K, 3)."""
+    a = np.asarray(polygon, float)
+    b = np.roll(a, -1, axis=0)
+    d = b - a
+    length = np.linalg.norm(d, axis=1)
+    d = d / length[:, None]
+    n = np.stack([d[:, 1], -d[:, 0]], axis=1)  # outward for CCW
+    R = _rot(pose[2])
+    body = (pts[:, :2] - pose[:2]) @ R  # R^T (p - t)
+    rel = body[:, None, :] - a[None, :, :]
+    s = np.einsum("kij,ij->ki", rel, n)
+    u = np.einsum("kij,ij->ki", rel, d)
+    ok = (np.abs(s) < band) & (u > -band) & (u < length + band)
+    s_masked = np.where(ok, np.abs(s), np.inf)
+    i = np.argmin(s_masked, axis=1)
+    use = np.isfinite(s_masked[np.arange(len(pts)), i])
+    i, k = i[use], np.nonzero(use)[0]
+    r = s[k, i]
+    Nw = n[i] @ R.T  # world normals
+    perp = np.stack([-n[i, 1], n[i, 0]], axis=1) @ R.T
+    J = np.column_stack([-Nw, np.einsum("kj,kj->k", perp, pts[k, :2] - pose[:2])])
+    return r, J
+
+
+def refine_planar(polygon, height, pts, pose, iterations=8):
+    """(pose (3,), wall points used, residual RMSE [m]) refined from ``pose``; None if too few walls."""
+    z = pts[:, 2]
+    pts = pts[(z > 0.0005) & (z < height - TOP_CLEAR_M)]
+    q = np.asarray(pose, float).copy()
+    r = np.zeros(0)
+    for _ in range(iterations):
+        r, J = wall_residuals(polygon, pts, q)
+        if len(r) < MIN_WALL_POINTS:
+            return None
+        w = np.where(np.abs(r) < TUKEY_M, (1 - (r / TUKEY_M) ** 2) ** 2, 0.0)
+        H = J.T @ (J * w[:, None]) + np.diag([1e-9, 1e-9, 1e-12])
+        if np.linalg.cond(H) > 1e8:  # a single wall leaves a direction free
+            return None
+        step = -np.linalg.solve(H, J.T @ (w * r))
+        q += step
+        if np.hypot(step[0], step[1]) < 1e-7 and abs(step[2]) < 1e-6:
+            break
+    inl = np.abs(r) < TUKEY_M
+    return q, int(inl.sum()), float(np.sqrt(np.mean(r[inl] ** 2))) if inl.any() else float("nan")
