@@ -23,8 +23,12 @@ RANK_EPS = 1e-9  # smallest singular value of a fixed-theta row matrix counted a
 CONSISTENT_TOL = 1e-9  # m: a row residual below this is satisfied
 VALID_SLACK = 1e-9  # m: a solution this far outside its validity range still counts
 ANGLE_TOL = 1e-9  # rad: two ee contacts agree on theta
-GRID = 1441  # theta samples on [-pi, pi] for bracketing roots (0.25 degree)
-BISECT_STEPS = 55
+GRID = 721  # theta samples on [-pi, pi] for bracketing roots (0.5 degree)
+BISECT_STEPS = 20  # bracket width 0.5 deg / 2^20 ~ 1e-8 rad, then secant steps
+SECANT_STEPS = 3
+# Row normals and offsets are trig polynomials of degree <= 2 in theta, so "zero at every
+# theta" is decided exactly on a few distinct samples.
+PROBE = np.linspace(-np.pi, np.pi, 10)[:-1] + 0.1234
 _EDGE_KINDS = {("ve", "ve"): "edge-class1", ("ev", "ev"): "edge-class2", ("ev", "ve"): "edge-class3"}
 
 
@@ -46,11 +50,10 @@ def feature_for(table, contacts):
                     f"{_name(contacts)}: {fixed[0].contact} needs theta = {theta:.6f} but {g.contact} needs {g.theta_fixed:.6f}"
                 )
         return _best(contacts, [_at_fixed_theta(table, contacts, geoms, rows_n, rows_k, theta, "edge-class0")])
-    grid = np.linspace(-np.pi, np.pi, GRID)
-    rows_n, rows_k, owner = _drop_duplicate_rows(rows_n, rows_k, owner, grid)
+    rows_n, rows_k, owner = _drop_duplicate_rows(rows_n, rows_k, owner, PROBE)
     if len(rows_k) == 1:
         return Facet(table, contacts, geoms[owner[0]], geoms)
-    n_grid, _ = eval_rows(rows_n, rows_k, grid)
+    n_grid, _ = eval_rows(rows_n, rows_k, PROBE)
     pairs = list(combinations(range(len(rows_k)), 2))
     det_abs = {pr: _det_abs(n_grid, *pr) for pr in pairs}
     parallel = [pr for pr in pairs if det_abs[pr].max() < PARALLEL_EPS]
@@ -68,7 +71,7 @@ def feature_for(table, contacts):
     base = max(pairs, key=lambda pr: det_abs[pr].min())
     if len(rows_k) == 2:
         return ThetaEdge(table, contacts, geoms, rows_n, rows_k, _edge_kind(geoms, owner, base))
-    return _along_edge(table, contacts, geoms, rows_n, rows_k, owner, base, grid)
+    return _along_edge(table, contacts, geoms, rows_n, rows_k, owner, base, np.linspace(-np.pi, np.pi, GRID))
 
 
 def _det_abs(n, i, j):
@@ -188,14 +191,21 @@ def _bracketed_roots(f, grid, fg):
     if not len(k):
         return np.zeros(0)
     lo, hi, flo = grid[k].copy(), grid[k + 1].copy(), fg[k].copy()
+    fhi = fg[k + 1].copy()
     for _ in range(BISECT_STEPS):
         mid = 0.5 * (lo + hi)
         fm = f(mid)
         left = np.sign(fm) * np.sign(flo) <= 0
-        hi = np.where(left, mid, hi)
-        lo = np.where(left, lo, mid)
-        flo = np.where(left, flo, fm)
-    return 0.5 * (lo + hi)
+        hi, fhi = np.where(left, mid, hi), np.where(left, fm, fhi)
+        lo, flo = np.where(left, lo, mid), np.where(left, flo, fm)
+    x0, f0, x1, f1 = lo, flo, hi, fhi
+    for _ in range(SECANT_STEPS):  # the bracket is tiny and the function smooth: secant converges fast
+        den = f1 - f0
+        ok = np.abs(den) > 0
+        x2 = np.where(ok, x1 - f1 * (x1 - x0) / np.where(ok, den, 1.0), x1)
+        x2 = np.clip(x2, lo, hi)
+        x0, f0, x1, f1 = x1, f1, x2, f(x2)
+    return x1
 
 
 def _numeric_candidates(table, contacts, grid, hg, tg):
