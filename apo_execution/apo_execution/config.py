@@ -53,8 +53,9 @@ class Tolerances:
     goal_position_m: float = 5e-4
     goal_theta_rad: float = 0.01
     max_penetration_m: float = 5e-5  # validation: deepest allowed overlap of a path sample
-    max_step_m: float = 5e-3  # validation: largest gap between consecutive path samples
-    max_step_rad: float = 0.1
+    max_step_m: float = 0.02  # validation: largest gap between consecutive path samples
+    max_step_rad: float = 0.35
+    check_step_m: float = 2.5e-4  # penetration is checked along each interval at this spacing
     segment_gap_m: float = 1e-5  # validation: |end[k] - start[k+1]| (position, rho-weighted)
     jam_error_m: float = 1e-3  # tracking error that counts as stuck ...
     jam_theta_rad: float = 0.03

@@ -112,7 +112,8 @@ class Execution:
         self.seg_peak[s] = max(self.seg_peak[s], force)
         self.seg_sum[s] += force
         self.seg_steps[s] += 1
-        e = q_ref - pose
+        q_now = self.hold_q if self.hold_q is not None else self.traj.sample(sim.time)[0]
+        e = q_now - pose  # tracking error against the reference at the time of the reading
         ep, eth = math.hypot(e[0], e[1]), abs(e[2])
         if self.hold_q is None:
             self.err_max, self.err_th_max = max(self.err_max, ep), max(self.err_th_max, eth)

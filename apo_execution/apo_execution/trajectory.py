@@ -1,9 +1,11 @@
 """Time parametrisation of a configuration path under joint velocity/acceleration limits.
 
-The path is kept as given (piecewise linear between its samples); only the times are
-chosen. Each interval first gets the shortest duration its joint velocities allow; then
-intervals are stretched around every sample whose velocity change (finite-difference
-acceleration, rest at both ends) exceeds a limit, until none does.
+The commanded motion passes through every path sample; between samples each joint follows
+a monotone cubic Hermite curve (Fritsch-Carlson slopes: zero where the joint reverses or
+stops), so velocity is continuous and no joint ever overshoots its sample values (a path
+flush against a wall is never commanded into it). Interval durations start at the shortest
+the velocity limits allow and are stretched where the cubic's velocity or acceleration
+exceeds a limit, until none does.
 """
 
 from dataclasses import dataclass
@@ -12,20 +14,21 @@ import numpy as np
 
 MIN_INTERVAL_S = 1e-4  # shortest interval duration (s)
 MAX_PASSES = 500
-ACCEL_SLACK = 1.0 + 1e-9  # stretching stops when every node is within limits * slack
+SLACK = 1.0 + 1e-9  # stretching stops when every limit holds within this factor
 DUPLICATE_EPS = 1e-12  # samples closer than this (m / rad) are merged
+HERMITE_PEAK = 1.5  # peak speed of a cubic with zero end slopes, in units of its mean speed
 
 
 @dataclass(frozen=True)
 class Trajectory:
-    """Timed waypoints: t (n,) s, q (n, 3) and the constant velocity v (n-1, 3) of each interval.
+    """Timed waypoints t (n,) s, q (n, 3), node velocities m (n, 3) of the Hermite cubics.
 
     ``index`` (n,) maps each waypoint back to its row in the input path.
     """
 
     t: np.ndarray
     q: np.ndarray
-    v: np.ndarray
+    m: np.ndarray
     index: np.ndarray
 
     @property
@@ -41,22 +44,55 @@ class Trajectory:
             return self.q[0].copy(), np.zeros(3), 0
         if time >= self.t[-1]:
             return self.q[-1].copy(), np.zeros(3), len(self.t) - 1
-        k = int(np.searchsorted(self.t, time, side="right")) - 1
-        k = min(max(k, 0), len(self.v) - 1)
-        return self.q[k] + self.v[k] * (time - self.t[k]), self.v[k].copy(), k
+        k = min(max(int(np.searchsorted(self.t, time, side="right")) - 1, 0), len(self.t) - 2)
+        h = self.t[k + 1] - self.t[k]
+        s = (time - self.t[k]) / h
+        q0, q1, m0, m1 = self.q[k], self.q[k + 1], self.m[k] * h, self.m[k + 1] * h
+        h00, h10, h01, h11 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, -2 * s**3 + 3 * s**2, s**3 - s**2
+        d00, d10, d01, d11 = 6 * s**2 - 6 * s, 3 * s**2 - 4 * s + 1, -6 * s**2 + 6 * s, 3 * s**2 - 2 * s
+        q = h00 * q0 + h10 * m0 + h01 * q1 + h11 * m1
+        qd = (d00 * q0 + d10 * m0 + d01 * q1 + d11 * m1) / h
+        return q, qd, k
 
-    def accelerations(self):
-        """Finite-difference accelerations (n, 3) at the waypoints, rest before and after."""
-        return node_accelerations(np.diff(self.t), self.v)
+    def peak_velocity(self):
+        """Largest |joint velocity| (n-1, 3) within each interval."""
+        return _interval_peaks(np.diff(self.t), self.q, self.m)[0]
+
+    def peak_acceleration(self):
+        """Largest |joint acceleration| (n-1, 3) within each interval."""
+        return _interval_peaks(np.diff(self.t), self.q, self.m)[1]
 
 
-def node_accelerations(dt, v):
-    """Acceleration (n, 3) at each node of intervals dt (n-1,) with velocities v (n-1, 3)."""
-    zero = np.zeros((1, 3))
-    vv = np.vstack([zero, v, zero])
-    dd = np.concatenate([[0.0], dt, [0.0]])
-    span = 0.5 * (dd[:-1] + dd[1:])
-    return (vv[1:] - vv[:-1]) / span[:, None]
+def pchip_slopes(dt, q):
+    """Fritsch-Carlson node velocities (n, 3) for intervals dt (n-1,); zero at both ends."""
+    sec = np.diff(q, axis=0) / dt[:, None]
+    m = np.zeros_like(q)
+    a, b = sec[:-1], sec[1:]
+    w1 = (2 * dt[1:] + dt[:-1])[:, None]
+    w2 = (dt[1:] + 2 * dt[:-1])[:, None]
+    same = (a * b) > 0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        hm = (w1 + w2) / (w1 / a + w2 / b)
+    m[1:-1] = np.where(same, hm, 0.0)
+    return m
+
+
+def _interval_peaks(dt, q, m):
+    """Peak |velocity| and |acceleration| (each (n-1, 3)) of the Hermite cubics."""
+    h = dt[:, None]
+    d = np.diff(q, axis=0)
+    m0, m1 = m[:-1] * h, m[1:] * h  # slopes in units of the interval
+    # position p(s) = h00 q0 + h10 m0 + h01 q1 + h11 m1; p'(s)/h is velocity, p''(s)/h^2 acceleration
+    c2 = 3 * (m0 + m1) - 6 * d  # p'(s) = c0 + c1 s + c2 s^2
+    c1 = 6 * d - 4 * m0 - 2 * m1
+    c0 = m0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s_star = np.where(np.abs(c2) > 1e-300, -c1 / (2 * c2), 0.0)
+    s_star = np.clip(np.nan_to_num(s_star), 0.0, 1.0)
+    vals = [np.abs(c0), np.abs(c0 + c1 + c2), np.abs(c0 + c1 * s_star + c2 * s_star**2)]
+    vpk = np.max(vals, axis=0) / h
+    apk = np.maximum(np.abs(c1), np.abs(c1 + 2 * c2)) / h**2  # p'' is linear in s
+    return vpk, apk
 
 
 def parametrize(path, max_velocity, max_acceleration, speed_scale=1.0):
@@ -66,17 +102,23 @@ def parametrize(path, max_velocity, max_acceleration, speed_scale=1.0):
     index = np.flatnonzero(keep)
     q = q[keep]
     if len(q) == 1:
-        return Trajectory(np.zeros(1), q, np.zeros((0, 3)), index)
+        return Trajectory(np.zeros(1), q, np.zeros((1, 3)), index)
     vmax = np.asarray(max_velocity, dtype=float) * speed_scale
     amax = np.asarray(max_acceleration, dtype=float)
-    dq = np.diff(q, axis=0)
-    dt = np.maximum(np.max(np.abs(dq) / vmax, axis=1), MIN_INTERVAL_S)
+    dq = np.abs(np.diff(q, axis=0))
+    dt = np.maximum(np.max(HERMITE_PEAK * dq / vmax, axis=1), MIN_INTERVAL_S)
     for _ in range(MAX_PASSES):
-        ratio = np.max(np.abs(node_accelerations(dt, dq / dt[:, None])) / amax, axis=1)  # (n,)
-        if ratio.max() <= ACCEL_SLACK:
+        m = pchip_slopes(dt, q)
+        vpk, apk = _interval_peaks(dt, q, m)
+        fv = np.max(vpk / vmax, axis=1)  # stretching an interval by f divides v by ~f, a by ~f^2
+        fa = np.sqrt(np.max(apk / amax, axis=1))
+        f = np.maximum(fv, fa)
+        if f.max() <= SLACK:
             break
-        # stretching both intervals next to a node by f divides its acceleration by f^2
-        f = np.sqrt(np.maximum(ratio, 1.0))
-        dt = dt * np.maximum(f[:-1], f[1:])
+        grow = np.maximum(f, 1.0)
+        # neighbours share node slopes: stretch them a little too so the iteration settles
+        grow[1:] = np.maximum(grow[1:], np.sqrt(grow[:-1]))
+        grow[:-1] = np.maximum(grow[:-1], np.sqrt(grow[1:]))
+        dt = dt * np.where(f > SLACK, grow * SLACK, np.where(grow > 1, grow, 1.0))
     t = np.concatenate([[0.0], np.cumsum(dt)])
-    return Trajectory(t, q, dq / dt[:, None], index)
+    return Trajectory(t, q, pchip_slopes(dt, q), index)

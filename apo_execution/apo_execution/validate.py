@@ -55,21 +55,36 @@ def validate(scene, path, config, table=None):
         if gap > tol.segment_gap_m:
             return None, Refusal(f"segments[{k + 1}].start", f"does not meet segments[{k}].end "
                                                            f"(gap {1e3 * gap:.3f} mm)")
-    mids = 0.5 * (q[1:] + q[:-1])
-    depth = penetration_depth(table, np.vstack([q, mids]))
+    checks, owner = densify(q, tol.check_step_m, rho)
+    depth = penetration_depth(table, checks)
     worst = int(np.argmax(depth))
     if depth[worst] > tol.max_penetration_m:
-        where = f"path[{worst}]" if worst < len(q) else f"path[{worst - len(q)}..{worst - len(q) + 1}]"
+        i = int(owner[worst])
+        where = f"path[{i}]" if np.allclose(checks[worst], q[i]) else f"path[{i}..{i + 1}]"
         return None, Refusal(where, f"penetrates a fixed part by {1e3 * depth[worst]:.3f} mm "
                                     f"(tolerance {1e3 * tol.max_penetration_m:.3f} mm)")
     traj = parametrize(q, lim["max_velocity"], lim["max_acceleration"], config.speed_scale)
     vmax = lim["max_velocity"] * (1 + LIMIT_SLACK)
     amax = lim["max_acceleration"] * (1 + LIMIT_SLACK)
-    if np.any(np.abs(traj.v) > vmax):
-        return None, Refusal("path", "velocity limit exceeded after time parametrisation")
-    acc = np.abs(traj.accelerations())
+    vel = traj.peak_velocity()
+    if np.any(vel > vmax):
+        i = int(np.argmax(np.max(vel / vmax, axis=1)))
+        return None, Refusal(f"path[{int(traj.index[i])}]", "velocity limit exceeded after time parametrisation")
+    acc = traj.peak_acceleration()
     if np.any(acc > amax):
         i = int(np.argmax(np.max(acc / amax, axis=1)))
         return None, Refusal(f"path[{int(traj.index[i])}]",
                              "acceleration limit exceeded after time parametrisation (path too jagged)")
     return traj, None
+
+
+def densify(q, step, rho):
+    """Configurations along the piecewise-linear path q (n, 3) at most ``step`` apart (rho-weighted
+    metric), and the index of the interval (its first sample) each comes from."""
+    d = np.diff(q, axis=0)
+    length = np.sqrt(d[:, 0] ** 2 + d[:, 1] ** 2 + (rho * d[:, 2]) ** 2)
+    n = np.maximum(1, np.ceil(length / step).astype(int))
+    owner = np.repeat(np.arange(len(d)), n)
+    frac = np.concatenate([np.arange(k) / k for k in n])
+    pts = q[owner] + frac[:, None] * d[owner]
+    return np.vstack([pts, q[-1:]]), np.concatenate([owner, [len(q) - 1]])

@@ -50,7 +50,7 @@ def test_penetrating_path_is_refused_and_nothing_moves():
 
 
 @pytest.mark.parametrize("edit, word", [
-    (lambda m: m["path"].__setitem__(30, [m["path"][30][0], 0.0, 0.05, 0.0]), "discontinuous"),
+    (lambda m: m["path"].__setitem__(30, [m["path"][30][0], 0.0, 0.09, 0.0]), "discontinuous"),
     (lambda m: [r.__setitem__(1, 0.5) for r in m["path"]], "joint limits"),
     (lambda m: m["segments"][1].__setitem__("start", [0.0, -0.01, 0.0]), "does not meet"),
 ])
@@ -66,10 +66,19 @@ def test_jagged_path_is_slowed_to_the_limits():
     rng = np.random.default_rng(1)
     q = np.c_[np.zeros(50), np.linspace(0.01, -0.02, 50), np.zeros(50)] + rng.normal(0, 5e-4, (50, 3)) * [1, 1, 0.01]
     traj = parametrize(q, (0.05, 0.05, 0.5), (0.5, 0.5, 5.0))
-    assert np.all(np.abs(traj.v) <= np.array([0.05, 0.05, 0.5]) * (1 + 1e-6))
-    assert np.all(np.abs(traj.accelerations()) <= np.array([0.5, 0.5, 5.0]) * (1 + 1e-6))
+    assert np.all(traj.peak_velocity() <= np.array([0.05, 0.05, 0.5]) * (1 + 1e-6))
+    assert np.all(traj.peak_acceleration() <= np.array([0.5, 0.5, 5.0]) * (1 + 1e-6))
     qs, _, _ = traj.sample(traj.t[7])
     assert np.allclose(qs, q[7])
+    # the dense command agrees with the analytic peaks and never overshoots a sample per joint
+    ts = np.arange(0.0, traj.duration, 1e-3)
+    dense = np.array([traj.sample(x)[0] for x in ts])
+    vel = np.diff(dense, axis=0) / 1e-3
+    assert np.all(np.abs(vel).max(axis=0) <= np.array([0.05, 0.05, 0.5]) * 1.01)
+    k = np.searchsorted(traj.t, ts, side="right") - 1
+    lo = np.minimum(traj.q[k], traj.q[np.minimum(k + 1, len(traj.q) - 1)]) - 1e-12
+    hi = np.maximum(traj.q[k], traj.q[np.minimum(k + 1, len(traj.q) - 1)]) + 1e-12
+    assert np.all((dense >= lo) & (dense <= hi))
 
 
 def test_malformed_model_names_the_field():
@@ -131,7 +140,9 @@ def test_cli_execute_writes_result_and_refuses(tmp_path):
     assert res["success"]
     r = subprocess.run([APO, "execute", "--scene", tmp_path / "s.json", "--model", tmp_path / "bad.json",
                         "--output", tmp_path / "rb.json"], capture_output=True, text=True)
-    assert r.returncode == 2 and "refused" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    # one error line (pybullet's import banner, printed by whichever module imports it first, aside)
+    lines = [ln for ln in r.stderr.strip().splitlines() if not ln.startswith("pybullet build time")]
+    assert r.returncode == 2 and len(lines) == 1 and lines[0].startswith("apo execute: error:") and "refused" in lines[0]
     assert json.loads((tmp_path / "rb.json").read_text())["refused"]
     m = insertion_model()
     m["path"][5][3] = float("nan")
@@ -139,3 +150,13 @@ def test_cli_execute_writes_result_and_refuses(tmp_path):
     r = subprocess.run([APO, "execute", "--scene", tmp_path / "s.json", "--model", tmp_path / "nan.json",
                         "--output", tmp_path / "rn.json"], capture_output=True, text=True)
     assert r.returncode == 2 and "nan.json: path[5][3]" in r.stderr and not (tmp_path / "rn.json").exists()
+
+
+def test_penetration_between_samples_is_caught():
+    from apo_execution.modelio import path_from_poses
+
+    sc = scene()
+    q = np.array([[-0.012, 0.003, 0.0], [0.0, -0.009, 0.0]])  # both ends free, the line cuts the wall corner
+    assert penetration_depth(FeatureTable(sc), q).max() == 0
+    res, _ = execute(sc, path_from_poses([0.0, 1.0], q))
+    assert res["refused"] and res["reason"].startswith("path[0..1]: penetrates")
