@@ -106,6 +106,30 @@ class FeatureTable:
         outgoing = int(np.flatnonzero(self.f_start == i)[0])
         return (self.fe_names[incoming], self.fe_names[outgoing])
 
+    def moving_vertex_neighbours(self, vertex_name):
+        """Names of the two moving vertices adjacent to one (the other ends of its edges)."""
+        i = self.index(vertex_name)[1]
+        n = len(self.mv)
+        return (self.mv_names[(i - 1) % n], self.mv_names[(i + 1) % n])
+
+    def fixed_vertex_neighbours(self, vertex_name):
+        """Names of the fixed vertices joined to one by an edge."""
+        i = self.index(vertex_name)[1]
+        return tuple(self.fv_names[j] for j in np.concatenate([self.f_end[self.f_start == i], self.f_start[self.f_end == i]]))
+
+    def moving_edges_adjacent(self, edge_name):
+        """Names of the moving edges that share a vertex with one."""
+        i = self.index(edge_name)[1]
+        n = len(self.mv)
+        return (self.me_names[(i - 1) % n], self.me_names[(i + 1) % n])
+
+    def fixed_edges_adjacent(self, edge_name):
+        """Names of the fixed edges that share a vertex with one."""
+        i = self.index(edge_name)[1]
+        ends = {int(self.f_start[i]), int(self.f_end[i])}
+        return tuple(self.fe_names[j] for j in range(len(self.f_start))
+                     if j != i and (int(self.f_start[j]) in ends or int(self.f_end[j]) in ends))
+
     def world_moving_vertices(self, poses):
         """World positions (N, n, 2) of the moving vertices at poses (N, 3)."""
         poses = np.atleast_2d(poses)

@@ -9,6 +9,8 @@ provisional segmentation while a demonstration is still running (the path_modele
 and its ``finish`` is exactly ``build_model`` on everything it was given.
 """
 
+import dataclasses
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -20,9 +22,10 @@ from apo_contacts.detect import detect_pairs
 from apo_contacts.features import FeatureTable
 from apo_cspace.features import FeatureCache
 from apo_cspace.intersect import transition_point
-from apo_cspace.pathfit import fit_pinned
+from apo_cspace.pathfit import fit_on_feature
 from apo_cspace.segment import SegmentParams, segment
 from apo_cspace.select import FREE, SelectionParams, score_candidates
+from apo_cspace.smooth import VARIANCE_FACTOR, local_quadratic
 
 NEIGHBOURS = 4  # observations of each segment used to place a transition point
 PATH_SAMPLES_PER_INTERVAL = 2
@@ -34,6 +37,7 @@ class ModelParams:
     segmentation: SegmentParams = SegmentParams()
     smooth: float = 1e-3
     window: int = 2
+    smooth_half: int = 3  # selection runs on locally smoothed observations (smooth.py); 0 = raw
 
     @staticmethod
     def for_scene(scene, sigma=None):
@@ -121,7 +125,12 @@ def build_model(scene, t, poses, params=None, progress=None):
     pairs = detect_pairs(table, poses, scene.tolerances)
     timing["detect_s"] = time.perf_counter() - clock
     report("contacts", n, n)
-    cands = score_candidates(table, features, poses, pairs, params.selection, params.window)
+    if params.smooth_half:
+        sel_poses = local_quadratic(t, poses, params.smooth_half)
+        sel_params = dataclasses.replace(params.selection, sigma=params.selection.sigma * math.sqrt(VARIANCE_FACTOR[params.smooth_half]))
+    else:
+        sel_poses, sel_params = poses, params.selection
+    cands = score_candidates(table, features, sel_poses, pairs, sel_params, params.window)
     timing["select_s"] = time.perf_counter() - clock - sum(timing.values())
     report("selection", n, n)
     seg = segment(cands, n, params.segmentation)
@@ -165,38 +174,29 @@ def _unwrap_like(q, ref):
 
 
 def _fit_segments(table, segments, t, poses, outlier, params):
+    """Corrected observations and the dense path: a pinned smooth curve on each segment's feature."""
     corrected = np.empty_like(poses)
     path_parts = []
     for k, s in enumerate(segments):
         idx = np.array([i for i in range(s.first, s.last + 1) if not outlier[i]] or [s.first])
-        feat = s.feature
         times = np.concatenate([[s.t_start], t[s.first : s.last + 1], [s.t_end]])
         dense = np.unique(np.concatenate([times, 0.5 * (times[:-1] + times[1:])]))
-        if feat.dimension == 0:
-            q_fixed = s.start if s.start is not None else (s.end if s.end is not None else feat.project(poses[idx])[0])
-            q_fixed = _unwrap_like(np.asarray(q_fixed, dtype=float), poses[idx[0]])
-            obs_q = np.repeat(q_fixed[None, :], s.last - s.first + 1, axis=0)
-            path_q = np.repeat(q_fixed[None, :], len(dense), axis=0)
+        curve = fit_on_feature(s.feature, t[idx], poses[idx], s.t_start, s.t_end, s.start, s.end, smooth=params.smooth)
+        obs_q = _unwrap_like(curve(t[s.first : s.last + 1])[0], poses[s.first : s.last + 1])
+        ref = np.interp(dense, t[idx], poses[idx, 2])
+        path_q = _unwrap_like(curve(dense)[0], np.stack([ref, ref, ref], axis=1))
+        if s.start is not None:
+            path_q[0] = s.start
         else:
-            u = feat.params(poses[idx]) if s.state != FREE else poses[idx]
-            u_start = None if s.start is None else (s.start if s.state == FREE else feat.params(s.start[None])[0])
-            u_end = None if s.end is None else (s.end if s.state == FREE else feat.params(s.end[None])[0])
-            curve = fit_pinned(t[idx], u, s.t_start, s.t_end, u_start, u_end, smooth=params.smooth)
-            to_q = (lambda v: v) if s.state == FREE else feat.point
-            obs_q = to_q(curve(t[s.first : s.last + 1]))
-            path_q = to_q(curve(dense))
-            obs_q = _unwrap_like(obs_q, poses[s.first : s.last + 1])
-            ref = np.interp(dense, t[idx], poses[idx, 2])
-            path_q = _unwrap_like(path_q, np.stack([ref, ref, ref], axis=1))
-        if s.start is None:
             s.start = path_q[0].copy()
-        if s.end is None:
+        if s.end is not None:
+            path_q[-1] = s.end
+        else:
             s.end = path_q[-1].copy()
         corrected[s.first : s.last + 1] = obs_q
         rows = np.column_stack([dense, path_q])
         path_parts.append(rows if k == 0 else rows[1:])
-    path = np.concatenate(path_parts)
-    return corrected, path
+    return corrected, np.concatenate(path_parts)
 
 
 def max_penetration(scene, model):
@@ -222,25 +222,24 @@ class FrameUpdate:
 class IncrementalModeler:
     """Segmentation while a demonstration runs; ``finish()`` equals ``build_model`` exactly.
 
-    Each new frame is detected and scored against the candidate sets of itself and the
-    previous ``window`` frames; a set first seen now is also scored on those previous
-    frames. After the last frame every frame has been scored against the same sets as
-    offline, and the provisional Viterbi path is the offline one.
+    Each new frame is detected; its candidate sets are shared with the ``window`` frames
+    before it (as offline), and the last frames, whose smoothed poses and candidate lists
+    just changed, are rescored. Once a frame is ``max(window, smooth_half)`` frames old its
+    costs are final and equal to the offline ones, so the provisional Viterbi path over
+    the frames so far converges to the offline segmentation.
     """
 
     def __init__(self, scene, params=None):
-        from apo_contacts.contacts import reduce_contacts
-
         self.scene = scene
         self.params = params or ModelParams.for_scene(scene)
         self.table = FeatureTable(scene)
         self.features = FeatureCache(self.table)
-        self._reduce = reduce_contacts
-        self.t, self.poses, self.sets = [], [], []
+        self.t, self.poses, self.detected, self.frame_sets = [], [], [], []
         self.states = [FREE]
-        self.costs = {}  # (frame, state id) -> cost
+        self.costs = {}  # frame -> {state id: cost}
 
     def add(self, t, pose):
+        from apo_contacts.contacts import reduce_contacts
         from apo_cspace.segment import cost_matrix, viterbi
         from apo_cspace.select import Candidates, candidate_sets, score_set
 
@@ -253,39 +252,45 @@ class IncrementalModeler:
         self.t.append(float(t))
         self.poses.append(pose)
         pairs = detect_pairs(self.table, pose[None], self.scene.tolerances)[0]
+        self.detected.append(reduce_contacts(pairs, self.table))
+        w, half = self.params.window, self.params.smooth_half
         sets = candidate_sets(pairs, self.table, self.params.selection.max_contacts)
-        self.sets.append(sets)
-        w = self.params.window
-        lo = max(0, i - w)
-        todo = {FREE: [i]}
-        for j in range(lo, i):
-            for cs in self.sets[j]:
-                todo.setdefault(cs, []).append(i)
-        for cs in sets:
-            frames = todo.setdefault(cs, [])
-            frames.extend(j for j in range(lo, i) if not any(cs in self.sets[k] for k in range(max(0, j - w), i)))
-            frames.append(i)
-        arr = np.asarray(self.poses)
-        for cs, frames in todo.items():
-            frames = sorted(set(frames))
-            keep, cost, _ = score_set(self.table, self.features, cs, arr[frames], self.params.selection)
-            if not np.any(keep):
-                continue
-            if cs not in self.states:
-                self.states.append(cs)
-            sid = self.states.index(cs)
-            for f, k, c in zip(frames, keep, cost, strict=True):
-                if k:
-                    self.costs[(f, sid)] = c
-        keys = np.array(list(self.costs.keys()))
-        cands = Candidates(self.states, keys[:, 1], keys[:, 0], np.array(list(self.costs.values())), None)
+        self.frame_sets.append({FREE})
+        for j in range(max(0, i - w), i):
+            self.frame_sets[i] |= self._own_sets[j]
+        self._own_sets = getattr(self, "_own_sets", []) + [sets]
+        for j in range(max(0, i - w), i + 1):
+            self.frame_sets[j] |= sets
+        tt, qq = np.asarray(self.t), np.asarray(self.poses)
+        sel_params = self.params.selection
+        if half:
+            lo = max(0, i - 2 * half)
+            sel = local_quadratic(tt[lo:], qq[lo:], half)
+            sel_params = dataclasses.replace(sel_params, sigma=sel_params.sigma * math.sqrt(VARIANCE_FACTOR[half]))
+        else:
+            lo, sel = 0, qq
+        for j in range(max(0, i - max(w, half)), i + 1):
+            row = self.costs.setdefault(j, {})
+            for cs in self.frame_sets[j]:
+                keep, cost, _ = score_set(self.table, self.features, cs, sel[j - lo][None], sel_params)
+                if cs not in self.states and keep[0]:
+                    self.states.append(cs)
+                if cs in self.states:
+                    sid = self.states.index(cs)
+                    if keep[0]:
+                        row[sid] = float(cost[0])
+                    else:
+                        row.pop(sid, None)
+        entries = [(f, sid, c) for f, row in self.costs.items() for sid, c in row.items()]
+        fi, st, co = (np.array(v) for v in zip(*entries, strict=True))
+        cands = Candidates(self.states, st.astype(int), fi.astype(int), co, None)
         labels = viterbi(cost_matrix(cands, i + 1), self.params.segmentation)
         runs, start = [], 0
         for k in range(1, i + 2):
             if k == i + 1 or labels[k] != labels[start]:
                 runs.append((self.states[labels[start]], start, k - 1))
                 start = k
-        return FrameUpdate(i, self._reduce(pairs, self.table), self.states[labels[i]], runs)
+        return FrameUpdate(i, self.detected[i], self.states[labels[i]], runs)
 
     def finish(self):
         """The full model of everything added so far (identical to build_model)."""

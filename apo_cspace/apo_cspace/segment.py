@@ -27,6 +27,7 @@ class Segmentation:
     labels: np.ndarray  # (N,) state id per observation
     outlier: np.ndarray  # (N,) bool
     runs: list  # [(state id, first index, last index)] in time order
+    cost: np.ndarray = None  # (N, S) per-frame cost matrix the labels were chosen from
 
 
 def cost_matrix(candidates, n):
@@ -67,4 +68,4 @@ def segment(candidates, n, params=SegmentParams()):
         if i == n or labels[i] != labels[start]:
             runs.append((int(labels[start]), start, i - 1))
             start = i
-    return Segmentation(labels, outlier, runs)
+    return Segmentation(labels, outlier, runs, cost)

@@ -24,6 +24,7 @@ import numpy as np
 from apo_contacts.collision import penetration_depth
 from apo_contacts.contacts import reduce_contacts
 from apo_cspace.features import InfeasibleContactSet
+from apo_cspace.nearest import nearest
 from apo_cspace.numeric import config_distance
 
 FREE = frozenset()
@@ -56,15 +57,38 @@ class Candidates:
 
 
 def candidate_sets(pairs, table, max_contacts=3):
-    """Distinct reduced contact sets from subsets (size 1..max_contacts) of detected pairs."""
+    """Distinct reduced contact sets from subsets (size 1..max_contacts) of detected pairs.
+
+    Subsets that only restate an ee or vv contact (two ve of one moving edge's ends on one
+    fixed edge, a vertex on two adjacent edges, ...) are left out: they define the same
+    feature, and the reduced contact set names it by its ee or vv contact.
+    """
     pairs = sorted(set(pairs))
     out = set()
     for k in range(1, min(max_contacts, len(pairs)) + 1):
         for combo in combinations(pairs, k):
+            if any(restates_ee_or_vv(a, b, table) for a, b in combinations(combo, 2)):
+                continue
             reduced = reduce_contacts(combo, table)
             if len(reduced) == k:  # a subset that reduces is the same as a smaller one
                 out.add(reduced)
     return out
+
+
+def restates_ee_or_vv(a, b, table):
+    """True if contacts a and b together can only hold as an ee or a vv contact."""
+    if a.kind == b.kind == "ve":
+        if a.fixed == b.fixed:
+            return a.moving in table.moving_vertex_neighbours(b.moving)
+        return a.moving == b.moving and a.fixed in table.fixed_edges_adjacent(b.fixed)
+    if a.kind == b.kind == "ev":
+        if a.moving == b.moving:
+            return a.fixed in table.fixed_vertex_neighbours(b.fixed)
+        return a.fixed == b.fixed and a.moving in table.moving_edges_adjacent(b.moving)
+    if {a.kind, b.kind} == {"ve", "ev"}:
+        ve, ev = (a, b) if a.kind == "ve" else (b, a)
+        return ve.moving in table.moving_edge_vertices(ev.moving) and ev.fixed in table.fixed_edge_vertices(ve.fixed)
+    return False
 
 
 def score_candidates(table, features, poses, pairs_per_pose, params, window=2):
@@ -78,9 +102,13 @@ def score_candidates(table, features, poses, pairs_per_pose, params, window=2):
     poses = np.atleast_2d(poses)
     n = len(poses)
     by_set = {FREE: set(range(n))}
+    memo = {}  # the same detected pairs recur over many frames
     for i, pairs in enumerate(pairs_per_pose):
         near = range(max(0, i - window), min(n, i + window + 1))
-        for cs in candidate_sets(pairs, table, params.max_contacts):
+        key = frozenset(pairs)
+        if key not in memo:
+            memo[key] = candidate_sets(key, table, params.max_contacts)
+        for cs in memo[key]:
             by_set.setdefault(cs, set()).update(near)
     by_set = {cs: sorted(idx) for cs, idx in by_set.items()}
     states, st, fi, cost, dist = [FREE], [], [], [], []
@@ -106,7 +134,7 @@ def score_set(table, features, cs, poses, params):
             feat = features.get(cs)
         except InfeasibleContactSet:
             return np.zeros(k, dtype=bool), np.full(k, np.inf), np.full(k, np.inf)
-        q = feat.project(poses)
+        q = nearest(feat, poses)
         d = config_distance(q, poses, table.m_radius)
         viol = np.maximum(0.0, -feat.validity(q))
         dim = feat.dimension
