@@ -108,10 +108,18 @@ def _edge_kind(geoms, owner, pair):
 
 
 def _best(contacts, found):
-    """The candidate feature with the largest validity margin; raise if none is applicable."""
-    feat, margin = max(found, key=lambda fm: fm[1])
+    """The applicable candidate: the feature with the largest validity margin; raise if none.
+
+    Vertices found on several branches (one per theta*) merge into one Vertex whose
+    candidates are the applicable solutions, best first.
+    """
+    found = sorted(found, key=lambda fm: -fm[1])
+    feat, margin = found[0]
     if margin < -VALID_SLACK:
         raise InfeasibleContactSet(f"{_name(contacts)}: outside the validity range (margin {margin:.3g} m)")
+    good = [f for f, m in found if m >= -VALID_SLACK]
+    if len(good) > 1 and all(isinstance(f, Vertex) for f in good):
+        return Vertex(feat.table, contacts, feat.geoms, np.concatenate([f.candidates for f in good]))
     return feat
 
 
@@ -179,10 +187,8 @@ def _along_edge(table, contacts, geoms, rows_n, rows_k, owner, base, grid):
     if not cand:
         raise InfeasibleContactSet(f"{_name(contacts)}: overdetermined, no configuration satisfies every contact")
     cand = _dedupe(np.array(cand))
-    probe = Vertex(table, contacts, geoms, cand)
-    margin = probe.margin_on(cand)
-    order = np.argsort(-margin)
-    return _best(contacts, [(Vertex(table, contacts, geoms, cand[order]), float(margin[order[0]]))])
+    margin = Vertex(table, contacts, geoms, cand).margin_on(cand)
+    return _best(contacts, [(Vertex(table, contacts, geoms, q[None, :]), float(m)) for q, m in zip(cand, margin, strict=True)])
 
 
 def _bracketed_roots(f, grid, fg):
