@@ -49,8 +49,9 @@ def test_transition_lies_on_both_features(seed, split):
     assert info["method"] == "closed-form"
     assert info["residual_a"] < 1e-9 and info["residual_b"] < 1e-9
     union = feature_for(table, contacts)
-    if union.dimension == 0:
-        assert np.max(np.abs(q - q0)) < 1e-8, (q, q0, info)
+    if union.dimension == 0:  # q0 is one solution; with near-tangent roots another may be nearer the data
+        near = lambda p: np.min(np.max(np.abs(union.candidates - p), axis=1))  # noqa: E731
+        assert near(q0) < 1e-8 and near(q) < 1e-8 and np.max(np.abs(q - q0)) < 0.02, (q, q0, info)
     else:  # an edge can move far in (x, y) per radian: compare theta, then the in-slice position
         assert abs(q[2] - q0[2]) < 0.02
         if union.dimension > 1 or not isinstance(union, ThetaEdge):
