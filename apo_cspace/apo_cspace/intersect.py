@@ -74,7 +74,9 @@ def transition_point(
     ``residual_a`` / ``residual_b`` (max |g| on each feature, m), ``validity_a`` / ``validity_b``
     (margins, m) and, for the numeric method, ``gap`` (distance between the features, m).
     """
-    obs_a, obs_b = as_poses(obs_a), as_poses(obs_b)
+    obs_a, obs_b = np.asarray(obs_a, dtype=float).reshape(-1, 3), np.asarray(obs_b, dtype=float).reshape(-1, 3)
+    if not len(obs_a) and not len(obs_b):
+        raise ValueError("transition_point needs at least one observation of either segment")
     ta, tb, t_star = _times(len(obs_a), len(obs_b), t_a, t_b)
     if window is not None:
         obs_a, ta, obs_b, tb = obs_a[-window:], ta[-window:], obs_b[:window], tb[:window]
@@ -111,6 +113,8 @@ def _times(ka, kb, t_a, t_b):
         ta, tb = np.arange(-ka, 0, dtype=float), np.arange(0, kb, dtype=float)
         return ta, tb, -0.5
     ta, tb = np.asarray(t_a, dtype=float).reshape(-1), np.asarray(t_b, dtype=float).reshape(-1)
+    if not len(ta) or not len(tb):
+        return ta, tb, float(ta[-1] if len(ta) else tb[0])
     return ta, tb, 0.5 * (ta[-1] + tb[0])
 
 

@@ -159,3 +159,14 @@ def test_closest_points_between_disjoint_edges(hole):
     grid_min = np.sqrt(np.min(np.sum(d**2, axis=2)))
     assert gap <= grid_min + 1e-9 and gap > grid_min - 1e-3 and gap > 1.0
     assert np.isfinite(q).all()
+
+
+def test_one_sided_and_empty_windows(hole, t3):
+    fa, _, edge = t3
+    obs = edge.point([[0.2], [0.21]])
+    q, info = transition_point(hole, fa, edge, np.zeros((0, 3)), obs, t_a=[], t_b=[1.0, 2.0])
+    assert info["method"] == "closed-form" and q[2] == pytest.approx(0.2)
+    q, _ = transition_point(hole, fa, edge, obs[:1], np.zeros((0, 3)))
+    assert q[2] == pytest.approx(0.2)
+    with pytest.raises(ValueError, match="at least one"):
+        transition_point(hole, fa, edge, np.zeros((0, 3)), np.zeros((0, 3)))
