@@ -29,6 +29,7 @@ setup(
             "launch = apo_msgs_py.cli_launch:register",
             "topic = apo_msgs_py.cli_topic:register",
             "node = apo_msgs_py.cli_topic:register_node",
+            "demo = apo_msgs_py.cli_demo:register",
         ],
         "apo.bench": [],
     },

@@ -3,9 +3,13 @@ runs, and the full model at its end.
 
 Subscribes ``scene`` (or parameter ``scene_file``), ``contacts`` (each carries its pose) and
 ``demo/end``. Publishes ``model/segments`` after every observation (segments so far) and, when
-the demonstration ends (``demo/end`` then ``end_grace_s`` without a new observation, or
-``quiet_period_s`` without any), the model of apo_cspace.model.build_model, latched: ``model/json``
+the demonstration ends, the model of apo_cspace.model.build_model, latched: ``model/json``
 (formats.md), ``model/segments`` (final), ``model/path`` and ``model/markers``.
+
+The end: ``demo/end`` carries the stamp of the demonstration's last observation; the model is
+built as soon as that observation has been handled (it may arrive after ``demo/end``, which
+takes a shorter path). If it never comes, ``end_grace_s`` after the latest observation; with no
+``demo/end`` at all, after ``quiet_period_s`` without an observation.
 
 Segments so far are apo_cspace.model.IncrementalModeler's provisional runs; its finish() is
 build_model on the same observations, so the final model equals ``apo model`` offline.
@@ -36,8 +40,8 @@ def make_node():
             super().__init__("path_modeler")
             self.scene_file = declare(self, "scene_file", "", "scene JSON file; empty: take the `scene` topic")
             self.sigma_m = declare(self, "sigma_m", 0.0, "observation noise [m]; 0: scene ve tolerance / 2.5")
-            self.end_grace_s = declare(self, "end_grace_s", 0.02,
-                                       "after demo/end, finish once no observation came for this long [s]")
+            self.end_grace_s = declare(self, "end_grace_s", 0.5,
+                                       "after demo/end, finish when its last observation is this late [s]")
             self.quiet_period_s = declare(self, "quiet_period_s", 2.0,
                                           "finish when no observation came for this long [s]; 0: never")
             if self.sigma_m < 0 or self.end_grace_s < 0 or self.quiet_period_s < 0:
@@ -59,7 +63,7 @@ def make_node():
 
         def reset(self):
             self.t, self.poses, self.sets = [], [], []
-            self.end_at = None  # steady time demo/end arrived
+            self.end_t = None  # stamp of the last observation, from demo/end
             self.last_obs = None  # steady time of the latest observation
             self.incremental = None
 
@@ -95,8 +99,10 @@ def make_node():
             self.t.append(obs["t"])
             self.poses.append(obs["pose"])
             self.sets.append(obs["contacts"])
-            self.last_obs = time.monotonic()
             self.publish_segments_so_far(obs["t"])
+            self.last_obs = time.monotonic()
+            if self.end_t is not None and self.t and self.t[-1] >= self.end_t:
+                self.finish()
 
         def publish_segments_so_far(self, stamp):
             if self.incremental is None:
@@ -117,16 +123,18 @@ def make_node():
             seg["feature"], seg["dimension"] = (feature.kind, int(feature.dimension)) if feature else ("free", 3)
             return seg
 
-        def on_end(self, _msg):
-            self.end_at = time.monotonic()
+        def on_end(self, msg):
+            self.end_t = cv.stamp_from_msg(msg.stamp) - 1e-9
+            if self.t and self.t[-1] >= self.end_t:
+                self.finish()
 
         def on_timer(self):
             if not self.t:
-                self.end_at = None if self.end_at and time.monotonic() - self.end_at > 10.0 else self.end_at
                 return
-            now = time.monotonic()
-            quiet = now - self.last_obs
-            if self.end_at is not None and now - self.end_at >= self.end_grace_s and quiet >= self.end_grace_s:
+            quiet = time.monotonic() - self.last_obs
+            if self.end_t is not None and quiet >= self.end_grace_s:
+                self.get_logger().warning(f"demo/end came but not its last observation (t = {self.end_t:.3f} s): "
+                                          f"modeling the {len(self.t)} that came")
                 self.finish()
             elif self.quiet_period_s and quiet >= self.quiet_period_s:
                 self.get_logger().info(f"no observation for {self.quiet_period_s} s: modeling what came")

@@ -26,8 +26,9 @@ def register(parser):
     p.add_argument("--clock", type=float, nargs="?", const=100.0, default=0.0, metavar="HZ",
                    help="publish /clock (default 100 Hz when given)")
     p.add_argument("-d", "--delay", type=float, default=0.0, help="seconds to wait before playing")
-    p.add_argument("--wait-for-subscribers", nargs="*", default=None, metavar="TOPIC",
-                   help="wait (up to --wait-timeout) until these topics (default: all played) have a subscriber")
+    p.add_argument("--wait-for-subscribers", nargs="*", default=None, metavar="TOPIC[:N]",
+                   help="wait (up to --wait-timeout) until these topics (default: all played) have N "
+                        "subscribers (default 1), then --delay")
     p.add_argument("--wait-timeout", type=float, default=10.0)
     p.set_defaults(func=run_play)
     p = sub.add_parser("record", help="record topics into a new bag (crash-safe)")
@@ -100,7 +101,7 @@ def run_info(args):
 
 def run_play(args):
     from apo_msgs_py import graph
-    from apo_msgs_py.player import Player, wait_for_subscribers
+    from apo_msgs_py.player import Player, parse_wanted, wait_for_subscribers
 
     if not (math.isfinite(args.rate) and args.rate > 0):
         raise InputError("--rate", None, "must be a positive number")
@@ -109,7 +110,7 @@ def run_play(args):
         player = Player(node, args.bag, names, args.rate, args.clock)
         stop = lambda: not graph.ok()  # noqa: E731
         if args.wait_for_subscribers is not None:
-            wanted = [graph.absolute(t) for t in args.wait_for_subscribers] or player.topic_names
+            wanted = parse_wanted(args.wait_for_subscribers, player.topic_names)
             missing = wait_for_subscribers(node, wanted, args.wait_timeout, stop)
             if missing:
                 print(f"apo bag play: no subscriber on {', '.join(missing)} after {args.wait_timeout} s; "

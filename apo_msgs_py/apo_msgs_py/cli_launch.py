@@ -27,7 +27,8 @@ def register(parser):
 
 def play_proc(bag, rate):
     argv = [sys.executable, "-m", "apo_contacts.cli", "bag", "play", str(bag), "--clock", "--rate", str(rate),
-            "--wait-for-subscribers", "/logged/peg/pose", "/demo/end", "/scene"]
+            "--wait-for-subscribers", "/logged/peg/pose", "/tracker/peg/pose", "/contacts", "/demo/end", "/scene:2",
+            "--delay", "0.5"]
     return launch.Proc("player", argv, may_exit=True)
 
 

@@ -3,8 +3,8 @@
 A pose bag holds what the tracker would publish, clearly named: ``scene`` (latched scene
 JSON), ``logged/<part>/pose`` (the demo's observed poses), ``ground_truth/<part>/pose`` and
 ``ground_truth/contacts`` (true poses and reduced contact sets, apo.contact_set/1), and
-``demo/end`` one frame interval after the last observation. Header stamps and log times are
-the demonstration time t (seconds from its start).
+``demo/end`` (std_msgs/Header stamped with the last observation's time) one frame interval
+after it. Header stamps and log times are the demonstration time t (seconds from its start).
 """
 
 from rclpy.serialization import serialize_message
@@ -20,7 +20,7 @@ def _abs(topic):
 
 def demo_records(demo):
     """(topic, type, t_ns, CDR bytes) records of a Demo, in time order."""
-    from std_msgs.msg import Empty
+    from std_msgs.msg import Header
 
     part = demo.scene.moving.name
     t = [float(v) for v in demo.t]
@@ -34,7 +34,8 @@ def demo_records(demo):
         out.append((_abs(topics.GROUND_TRUTH_CONTACTS), topics.GROUND_TRUTH_CONTACTS.type, ns[i], serialize_message(gt)))
     dt = (t[-1] - t[0]) / max(1, len(t) - 1)
     end_ns = cv.stamp_ns(cv.stamp_to_msg(t[-1] + dt))
-    out.append((_abs(topics.DEMO_END), topics.DEMO_END.type, end_ns, serialize_message(Empty())))
+    end = Header(stamp=cv.stamp_to_msg(t[-1]), frame_id=topics.WORLD_FRAME)
+    out.append((_abs(topics.DEMO_END), topics.DEMO_END.type, end_ns, serialize_message(end)))
     return out
 
 

@@ -79,12 +79,24 @@ class Player:
         return n
 
 
-def wait_for_subscribers(node, names, timeout_s, stop=lambda: False):
-    """Wait until each topic in ``names`` has a subscriber on the graph; returns the missing ones."""
+def wait_for_subscribers(node, wanted, timeout_s, stop=lambda: False):
+    """Wait until each topic has its number of subscribers on the graph.
+
+    wanted : {topic: minimum count}; returns the topics still short after ``timeout_s``.
+    """
     end = time.monotonic() + timeout_s
-    missing = list(names)
+    missing = list(wanted)
     while missing and time.monotonic() < end and not stop():
-        missing = [n for n in names if node.count_subscribers(n) == 0]
+        missing = [n for n, k in wanted.items() if node.count_subscribers(n) < k]
         if missing:
             time.sleep(0.02)
     return missing
+
+
+def parse_wanted(items, default_topics):
+    """{topic: count} of ``TOPIC[:N]`` items (none given: each default topic once)."""
+    out = {}
+    for item in items or default_topics:
+        name, _, n = item.partition(":") if ":" in item else (item, "", "1")
+        out["/" + name.lstrip("/")] = int(n) if n.isdigit() else 1
+    return out

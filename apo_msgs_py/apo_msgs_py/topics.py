@@ -94,7 +94,8 @@ MODEL_SEGMENTS = _t("model/segments", "diagnostic_msgs/msg/DiagnosticArray", LAT
 MODEL_JSON = _t("model/json", "std_msgs/msg/String", LATCHED, "the final model JSON of formats.md")
 GROUND_TRUTH_CONTACTS = _t("ground_truth/contacts", "diagnostic_msgs/msg/DiagnosticArray", STREAM,
                            "true reduced contact set per frame (apo.contact_set/1), from the generator")
-DEMO_END = _t("demo/end", "std_msgs/msg/Empty", STREAM, "end of the demonstration")
+DEMO_END = _t("demo/end", "std_msgs/msg/Header", STREAM,
+              "end of the demonstration: stamp = time of its last observation (frame world)")
 GANTRY_TRAJECTORY = _t("gantry/joint_trajectory", "trajectory_msgs/msg/JointTrajectory", STREAM,
                        "gantry command, joints gantry_x, gantry_y, gantry_theta")
 GANTRY_JOINT_STATES = _t("gantry/joint_states", "sensor_msgs/msg/JointState", STREAM, "gantry state")

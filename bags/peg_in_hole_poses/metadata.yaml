@@ -8,10 +8,10 @@ rosbag2_bagfile_information:
       sigma_xy=0.0005, sigma_theta=0.005235987755982988)
     apo.mapping: apo.contact_set/1
   duration:
-    nanoseconds: 7111111111
+    nanoseconds: 8330158730
   files:
   - duration:
-      nanoseconds: 7111111111
+      nanoseconds: 8330158730
     message_count: 194
     path: peg_in_hole_poses.mcap
     starting_time:
@@ -136,7 +136,7 @@ rosbag2_bagfile_information:
           sec: 0
         reliability: reliable
       serialization_format: cdr
-      type: std_msgs/msg/Empty
+      type: std_msgs/msg/Header
       type_description_hash: 
-        RIHS01_20b625256f32d5dbc0d04fee44f43c41e51c70d3502f84b4a08e7a9c26a96312
+        RIHS01_f49fb3ae2cf070f793645ff749683ac6b06203e41c891e17701b1cb597ce6a01
   version: 9

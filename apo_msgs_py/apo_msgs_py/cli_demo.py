@@ -1,0 +1,207 @@
+"""``apo demo``: replay the bundled pose bag through the whole node graph and report.
+
+Starts tracker, contact_detector, path_modeler and (when installed) executor as separate
+processes with ``use_sim_time``, replays the bag with ``/clock`` in another, follows the
+topics, prints progress and a summary, and writes the results into a new output folder:
+model.json, observations.csv, scene.json, execution.json (when an executor ran), the model's
+pictures, summary.txt and the nodes' logs. The folder appears only when complete.
+"""
+
+import datetime
+import json
+import os
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from apo_contacts.contacts import Contact, format_contact_set
+from apo_contacts.errors import InputError
+from apo_msgs_py import bag as bagio
+from apo_msgs_py import convert as cv
+from apo_msgs_py import graph, launch, topics
+from apo_msgs_py.cli_launch import bundled_bag, play_proc
+
+FINAL_STATES = ("done", "refused", "stopped", "failed")
+PROGRESS_EVERY = 8  # observations between progress lines
+MAX_STATE_LINES = 12
+
+
+def register(parser):
+    """Replay the bundled bag through the node graph: model the path, execute it, write results."""
+    parser.add_argument("--bag", default=None, help="pose bag (default: bags/peg_in_hole_poses)")
+    parser.add_argument("--rate", type=float, default=1.0, help="replay rate (default 1: real time)")
+    parser.add_argument("--output", default=None, help="output folder to create (default ./apo-demo-<time>)")
+    parser.add_argument("--no-executor", action="store_true", help="leave the executor out")
+    parser.add_argument("--timeout", type=float, default=300.0, help="give up after this many seconds")
+    parser.set_defaults(func=run)
+
+
+class Monitor:
+    """Follows the graph's topics from the demo's own node and prints progress."""
+
+    def __init__(self, node, out):
+        self.out = out
+        self.t0 = time.monotonic()
+        self.contacts, self.model, self.status, self.n_segments = [], None, None, 0
+        self.last_pose_rx = self.model_rx = None
+        self.states = []
+        sub = node.create_subscription
+        sub(topics.CONTACTS.msg_class(), "/contacts", self.on_contacts, topics.CONTACTS.qos_profile())
+        sub(topics.MODEL_SEGMENTS.msg_class(), "/model/segments", self.on_segments, topics.MODEL_SEGMENTS.qos_profile())
+        sub(topics.MODEL_JSON.msg_class(), "/model/json", self.on_model, topics.MODEL_JSON.qos_profile())
+        sub(topics.EXECUTOR_STATUS.msg_class(), "/executor/status", self.on_status, topics.EXECUTOR_STATUS.qos_profile())
+        pose = topics.logged_pose("peg")
+        sub(pose.msg_class(), "/" + pose.name, self.on_pose, pose.qos_profile())
+
+    def say(self, text):
+        self.out(f"[{time.monotonic() - self.t0:6.2f} s] {text}")
+
+    def on_pose(self, _msg):
+        self.last_pose_rx = time.monotonic()
+
+    def on_contacts(self, msg):
+        obs = cv.contact_set_from_msg(msg)
+        obs["rx"] = time.monotonic()
+        if obs["index"] % PROGRESS_EVERY == 0:
+            self.say(f"observation {obs['index']:3d} (t = {obs['t']:.3f} s): contacts {format_contact_set(obs['contacts'])}")
+        self.contacts.append(obs)
+
+    def on_segments(self, msg):
+        segs = cv.segments_from_msg(msg)
+        if not segs["final"] and len(segs["segments"]) != self.n_segments:
+            self.n_segments = len(segs["segments"])
+            self.say(f"segments so far after {segs['observations']} observations: "
+                     + " ".join(s["feature"] for s in segs["segments"]))
+
+    def on_model(self, msg):
+        self.model = cv.json_from_msg(msg)
+        self.model_rx = time.monotonic()
+        self.say(f"model: {len(self.model['segments'])} segments, {len(self.model['path'])} path samples")
+
+    def on_status(self, msg):
+        st = cv.execution_status_from_msg(msg)
+        if not self.states or self.states[-1] != st["state"]:
+            reason = st["fields"].get("reason")
+            self.say(f"executor: {st['state']}" + (f" ({reason})" if reason else ""))
+        self.states.append(st["state"])
+        self.status = st
+
+
+def _scene_of(bag):
+    from rclpy.serialization import deserialize_message
+
+    recs = bagio.read_bag(bag, ["/" + topics.SCENE.name])
+    return cv.json_from_msg(deserialize_message(recs[-1][3], topics.SCENE.msg_class()))
+
+
+def summary_lines(bag, mon, scene_name, timing):
+    lines = [f"apo demo: {bag} (scene {scene_name})", "segments:"]
+    for k, s in enumerate(mon.model["segments"]):
+        a, b = s["observations"]
+        cs = format_contact_set(frozenset(Contact.from_json(c) for c in s["contacts"]))
+        lines.append(f"  s{k}: {s['feature']:<14} dim {s['dimension']}  obs {a:>3}-{b:<3}  {cs}")
+    counts = {}
+    for obs in mon.contacts:
+        label = format_contact_set(obs["contacts"])
+        counts[label] = counts.get(label, 0) + 1
+    lines.append(f"contact states detected: {len(counts)} distinct in {len(mon.contacts)} observations "
+                 f"(most frequent first):")
+    top = sorted(counts.items(), key=lambda kv: -kv[1])
+    lines += [f"  {n:3d} x {label}" for label, n in top[:MAX_STATE_LINES]]
+    if len(top) > MAX_STATE_LINES:
+        lines.append(f"  ... and {len(top) - MAX_STATE_LINES} more")
+    lines.append("timing:")
+    lines += [f"  {k}: {v}" for k, v in timing.items()]
+    if mon.status:
+        f = mon.status["fields"]
+        extra = [f"{k} {f[k]}" for k in ("success", "jammed") if k in f]
+        if "final_error" in f:
+            extra.append(f"final error {f['final_error']}")
+        if f.get("reason"):
+            extra.append(f"reason: {f['reason']}")
+        lines.append(f"execution: {mon.status['state']}" + "".join(", " + e for e in extra))
+    else:
+        lines.append("execution: no executor in the graph")
+    return lines
+
+
+def run(args):
+    bag = Path(args.bag) if args.bag else bundled_bag()
+    info = bagio.BagReader(bag).info()
+    if info["damage"]:
+        raise bagio.BagError(bag, info["damage"])
+    scene_json = _scene_of(bag)
+    out = Path(args.output or datetime.datetime.now().strftime("apo-demo-%Y%m%d-%H%M%S"))
+    if out.exists():
+        raise InputError(out, None, "exists already (not overwriting)")
+    executor = False if args.no_executor else launch.has_module("apo_execution.executor_node")
+    procs = launch.graph_procs(use_sim_time=True, executor=executor) + [play_proc(bag, args.rate)]
+    print(f"apo demo: replaying {bag} at rate {args.rate:g} through "
+          f"{', '.join(p.name for p in procs[:-1])} (ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID', '0')})", flush=True)
+    if not executor:
+        print("apo demo: no executor node (apo_execution.executor_node): running without it", flush=True)
+    launcher = launch.Launcher(procs, echo=False, out=sys.stderr)
+    with graph.tool_node("demo", use_sim_time=False) as node:
+        mon = Monitor(node, lambda s: print(s, flush=True))
+        launcher.start()
+        try:
+            def finished():
+                if not launcher.poll():
+                    return True
+                if mon.model is None:
+                    return False
+                return not executor or (mon.status is not None and mon.status["state"] in FINAL_STATES)
+
+            graph.spin_for(node, args.timeout, until=finished)
+        finally:
+            launcher.stop()
+    if launcher.died is not None:
+        print("\n".join(f"[{launcher.died.label}] {line}" for line in launcher.died.lines[-20:]), file=sys.stderr)
+        print(f"apo demo: error: node {launcher.died.name} died; nothing written", file=sys.stderr)
+        return 1
+    if mon.model is None:
+        print(f"apo demo: error: no model within {args.timeout:g} s; nothing written", file=sys.stderr)
+        return 1
+    lat = [1e3 * (c["rx"] - mon.t0) for c in mon.contacts]
+    timing = {"observations": len(mon.contacts), "bag span s": f"{(info['end_ns'] - info['start_ns']) * 1e-9:.3f}",
+              "model after last pose ms": f"{1e3 * (mon.model_rx - mon.last_pose_rx):.1f}" if mon.last_pose_rx else "n/a",
+              "replay wall s": f"{(max(lat) - min(lat)) * 1e-3:.3f}" if lat else "n/a"}
+    lines = summary_lines(bag, mon, scene_json.get("name", "?"), timing)
+    _write_outputs(out, bag, scene_json, mon, lines, procs)
+    print("\n".join(lines), flush=True)
+    print(f"apo demo: wrote {out}/ (model.json, observations.csv, scene.json, pictures, summary.txt, logs/)")
+    return 0
+
+
+def _write_outputs(out, bag, scene_json, mon, lines, procs):
+    from apo_contacts.scene import scene_from_json
+    from apo_cspace.io import write_observations
+    from apo_msgs_py.cli_bag import poses_of
+
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    try:
+        (tmp / "model.json").write_text(json.dumps(mon.model, indent=1) + "\n")
+        (tmp / "scene.json").write_text(json.dumps(scene_json, indent=1) + "\n")
+        t, poses = poses_of(bagio.read_bag(bag, ["/logged/peg/pose"]), "/logged/peg/pose")
+        write_observations(str(tmp / "observations.csv"), t, poses)
+        if mon.status is not None:
+            (tmp / "execution.json").write_text(json.dumps({"state": mon.status["state"], **mon.status["fields"]},
+                                                           indent=1) + "\n")
+        try:
+            from apo_cspace.plot import plot_model
+
+            pictures = plot_model(scene_from_json(scene_json), mon.model, poses, str(tmp))
+            lines.append("pictures: " + ", ".join(os.path.basename(p) for p in pictures))
+        except ImportError as e:
+            lines.append(f"pictures: none ({e})")
+        (tmp / "logs").mkdir()
+        for p in procs:
+            (tmp / "logs" / f"{p.label}.log").write_text("\n".join(p.lines) + "\n")
+        (tmp / "summary.txt").write_text("\n".join(lines) + "\n")
+        os.replace(tmp, out)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
