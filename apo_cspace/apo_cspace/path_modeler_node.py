@@ -147,10 +147,10 @@ def make_node():
             model = incremental.finish()  # = build_model(scene, t, poses, params)
             data = model.to_json()
             stamp = float(t[-1])
-            self.pub_json.publish(cv.json_to_msg(data))
             self.pub_segments.publish(cv.segments_to_msg(stamp, data["segments"], self.scene.name, True, len(t)))
-            self.pub_path.publish(cv.path_to_msg(data["path"], stamp=stamp))
             self.pub_markers.publish(markers.model_markers(self.scene, stamp, data))
+            self.pub_json.publish(cv.json_to_msg(data))
+            self.pub_path.publish(cv.path_to_msg(data["path"], stamp=stamp))  # last: starts the executor
             self.get_logger().info(f"model of {len(t)} observations: {len(model.segments)} segments "
                                    f"({1e3 * (time.perf_counter() - clock):.1f} ms)")
             for k, s in enumerate(data["segments"]):

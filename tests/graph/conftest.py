@@ -87,8 +87,11 @@ def spin_until(node, cond, timeout=TIMEOUT_S):
     return cond()
 
 
+READER_DEPTH = 200  # keep every message even of latched (depth 1) topics while the test is busy
+
+
 class Collector:
-    """Raw messages received on topics (registry type and QoS), in arrival order."""
+    """Raw messages received on topics (registry type and QoS policies), in arrival order."""
 
     def __init__(self, node, names):
         from apo_msgs_py import topics
@@ -99,7 +102,7 @@ class Collector:
             t = topics.lookup(n)
             self.subs.append(node.create_subscription(t.msg_class(), "/" + t.name.lstrip("/"),
                                                       lambda raw, n=n: self.msgs[n].append(raw),
-                                                      t.qos_profile(), raw=True))
+                                                      topics.qos_profile(t.qos, depth=READER_DEPTH), raw=True))
 
     def decoded(self, name):
         from rclpy.serialization import deserialize_message

@@ -34,8 +34,13 @@ def replay(rclpy_node, tmp_path_factory):
         player = s.start(apo_argv("bag", "play", BUNDLED, "--clock", "--rate", "8", "--wait-for-subscribers",
                                   "/logged/peg/pose", "/tracker/peg/pose:2", "/contacts:2", "/demo/end",
                                   "/scene:2", "--delay", "0.5"))
-        done = spin_until(rclpy_node, lambda: got.msgs["/model/json"] or not launcher.poll())
-        done = done and bool(got.msgs["/model/json"])
+        outputs = ("/model/json", "/model/path")
+
+        def finished():
+            final = got.msgs["/model/segments"] and cv.segments_from_msg(got.decoded("/model/segments")[-1])["final"]
+            return (final and all(got.msgs[n] for n in outputs)) or not launcher.poll()
+
+        done = spin_until(rclpy_node, finished) and all(got.msgs[n] for n in outputs)
         play_out = player.communicate(timeout=60)[0]
         assert done, "no model/json from the graph:\n" + "\n".join(sum((p.lines for p in procs), []))
         assert player.returncode == 0, play_out
