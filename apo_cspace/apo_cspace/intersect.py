@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from apo_contacts.contacts import format_contact_set, reduce_contacts
-from apo_cspace.features import InfeasibleContactSet, feature_for
+from apo_cspace.features import InfeasibleContactSet, feature_for, nearest_branch
 from apo_cspace.features.base import as_poses, unwrap_to, wrap
 from apo_cspace.numeric import config_distance
 
@@ -84,6 +84,8 @@ def transition_point(
     union = reduce_contacts(feat_a.contacts | feat_b.contacts, table)
     info = {"union": format_contact_set(union), "feature": None, "cycles": 0}
     feat_u = _union_feature(table, union, feat_a, feat_b, cache)
+    if feat_u is not None and feat_u.alternatives:
+        feat_u = nearest_branch(feat_u, np.concatenate([obs_a, obs_b]))
     if feat_u is not None:
         q = _on_feature(feat_u, ta, obs_a, tb, obs_b, t_star, q_ref, fit)
         info.update(method="closed-form", feature=feat_u.kind)

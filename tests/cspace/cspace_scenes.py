@@ -1,7 +1,7 @@
 """Scene builders for the c-space tests (geometry of cspace-math.md 2.1; units are arbitrary there)."""
 
+import hypothesis
 import numpy as np
-from hypothesis import assume
 
 from apo_contacts.contacts import Contact
 from apo_contacts.features import FeatureTable
@@ -21,6 +21,14 @@ def make_table(moving, fixed, name="test"):
         "fixed": [{"name": k, "polygon": np.asarray(v, dtype=float).tolist()} for k, v in fixed.items()],
     }
     return FeatureTable(scene_from_json(data))
+
+
+def assume(condition):
+    """hypothesis.assume inside a property test; a plain check (AssertionError) elsewhere."""
+    if hypothesis.currently_in_test_context():
+        hypothesis.assume(condition)
+    elif not condition:
+        raise AssertionError("construction assumption failed")
 
 
 def _rot(t):
@@ -44,8 +52,18 @@ def world_polygon(poly, q):
     return poly @ _rot(q[2]).T + q[:2]
 
 
+def _in_cone(n_in, n_out, v):
+    """Is direction v inside the (convex, < pi) cone from n_in counter-clockwise to n_out?"""
+    cross = lambda a, b: a[0] * b[1] - a[1] * b[0]  # noqa: E731
+    return cross(n_in, v) > 1e-3 and cross(v, n_out) > 1e-3
+
+
 def build_contacts(rng, poly, q0, kinds):
-    """Fixed triangles touching poly placed at q0; returns ({name: triangle}, [Contact])."""
+    """Fixed triangles touching poly placed at q0; returns ({name: triangle}, [Contact]).
+
+    Kinds: ve, ev, vv, ee, and "vw": a ve whose fixed edge is anti-parallel to the previous
+    ve's (the other wall of a wedge, normals parallel).
+    """
     n = len(poly)
     w = world_polygon(poly, q0)
     d = np.roll(w, -1, axis=0) - w
@@ -55,16 +73,24 @@ def build_contacts(rng, poly, q0, kinds):
     convex = cross > 0
     used = rng.permutation(n)
     fixed, contacts = {}, []
+    last_m = None
     for k, kind in enumerate(kinds):
         i = int(used[k % n])
         name = f"f{k}"
         size = rng.uniform(0.15, 0.3)
-        if kind in ("ve", "vv"):
+        if kind == "vw":  # the vertex whose normal cone holds the opposite direction
+            assume(last_m is not None)
+            hits = [j for j in range(n) if convex[j] and _in_cone(normal[j - 1], normal[j], -last_m)]
+            assume(hits)
+            i, m, kind = hits[0], -last_m, "ve"
+        elif kind in ("ve", "vv"):
             assume(convex[i])
             lam = rng.uniform(0.15, 0.85)
             m = lam * normal[i - 1] + (1 - lam) * normal[i]  # inside the vertex's normal cone
             m /= np.linalg.norm(m)
+        if kind in ("ve", "vv"):
             if kind == "ve":
+                last_m = m
                 e = np.array([m[1], -m[0]])  # fixed edge direction with outward normal -m
                 s1, s2 = rng.uniform(0.05, 0.3, 2)
                 tri = [w[i] - s1 * e, w[i] + s2 * e, w[i] + (s2 - s1) / 2 * e + size * m]

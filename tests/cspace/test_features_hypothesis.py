@@ -15,16 +15,17 @@ from hypothesis import strategies as st
 
 from apo_contacts.contacts import Contact
 from apo_contacts.errors import InputError
-from apo_cspace.features import InfeasibleContactSet, feature_for
+from apo_cspace.features import InfeasibleContactSet, feature_for, nearest_branch
 from apo_cspace.numeric import project_numeric
 
-RANK = {"ve": 1, "ev": 1, "vv": 2, "ee": 2}
+RANK = {"ve": 1, "vw": 1, "ev": 1, "vv": 2, "ee": 2}
 SETTINGS = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
 
 
 KIND_SETS = [("ve",), ("ev",), ("vv",), ("ee",), ("ve", "ve"), ("ev", "ev"), ("ve", "ev"), ("ee", "ve"), ("ee", "ev"),
              ("vv", "ve"), ("vv", "ev"), ("ve", "ve", "ve"), ("ev", "ev", "ev"), ("ve", "ev", "ev"), ("ve", "ve", "ev"),
-             ("ee", "vv"), ("vv", "vv"), ("ve", "ev", "ve", "ev")]  # fmt: skip
+             ("ee", "vv"), ("vv", "vv"), ("ve", "ev", "ve", "ev"), ("ve", "vw"), ("ve", "vw", "ev"),
+             ("ve", "vw", "ve")]  # fmt: skip
 
 
 @SETTINGS
@@ -39,7 +40,7 @@ def test_constructed_feature_contains_the_pose(seed, kinds, nverts):
         table = make_table(poly, fixed)
     except InputError:
         assume(False)
-    feat = feature_for(table, contacts)
+    feat = nearest_branch(feature_for(table, contacts), q0[None])
     assert feat.dimension == 3 - min(3, sum(RANK[k] for k in kinds))
     assert np.max(np.abs(feat.residual(q0))) < 1e-9
     assert feat.validity(q0)[0] > -1e-9
@@ -50,11 +51,11 @@ def test_constructed_feature_contains_the_pose(seed, kinds, nverts):
         assert np.allclose(feat.point(u)[0, :2], q0[:2], atol=1e-8)
     # Analytic projection of a perturbed pose == the numeric one.
     q = q0 + rng.normal(0, 0.01, 3)
-    if feat.dimension in (1, 2) and feat.kind != "edge-class0":
+    if feat.dimension in (1, 2) and feat.kind not in ("edge-class0", "edge-parallel"):
         num = project_numeric(table, feat.contacts, q[None], keep_theta=True)
         assert num.converged[0]
         assert np.allclose(feat.project(q[None]), num.poses, atol=1e-9)
-    elif feat.kind == "edge-class0":
+    elif feat.dimension == 1:  # theta fixed by the set: the in-slice projection is the metric-nearest point
         num = project_numeric(table, feat.contacts, q[None])
         assert np.allclose(feat.project(q[None]), num.poses, atol=1e-9)
 

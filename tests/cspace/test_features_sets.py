@@ -2,11 +2,12 @@
 
 import numpy as np
 import pytest
-from cspace_scenes import PEG, make_table
+from cspace_scenes import PEG, build_contacts, make_table, star_polygon
 
 from apo_contacts.contacts import Contact as C
 from apo_contacts.contacts import reduce_contacts
-from apo_cspace.features import FeatureCache, FreeSpace, InfeasibleContactSet, feature_for
+from apo_cspace.features import FeatureCache, FreeSpace, InfeasibleContactSet, feature_for, nearest_branch
+from apo_cspace.intersect import transition_point
 
 
 def test_free_space_is_identity(hole):
@@ -131,3 +132,22 @@ def test_cache_returns_one_object_and_reraises(hole):
         with pytest.raises(InfeasibleContactSet):
             cache.get(bad)
     assert len(cache) == 2
+
+
+def test_two_applicable_wedge_branches():
+    """A wedge between anti-parallel walls whose two theta* are both applicable (random polygon, seed 14)."""
+    rng = np.random.default_rng(14)
+    poly = star_polygon(rng, 6)
+    q0 = np.array([rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-np.pi, np.pi)])
+    fixed, contacts = build_contacts(rng, poly, q0, ("ve", "vw"))
+    table = make_table(poly, fixed)
+    feat = feature_for(table, contacts)
+    assert feat.kind == "edge-parallel" and len(feat.alternatives) == 1
+    other = feat.alternatives[0]
+    assert other.contacts == feat.contacts and other.theta != pytest.approx(feat.theta)
+    on = nearest_branch(feat, q0[None])
+    assert on.theta == pytest.approx(q0[2]) and np.allclose(on.project(q0[None]), q0[None])
+    assert FeatureCache(table).get(contacts, near=q0[None]).theta == pytest.approx(q0[2])
+    facet = feature_for(table, contacts[:1])
+    q, info = transition_point(table, facet, feat, q0[None], q0[None])
+    assert np.allclose(q, q0) and info["residual_b"] < 1e-12

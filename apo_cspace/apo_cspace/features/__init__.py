@@ -3,10 +3,12 @@
 ``feature_for(table, contacts)`` returns the Feature of a reduced contact set: FreeSpace,
 Facet (facet-ve / facet-ev), ThetaEdge (edge-class1..3, edge-vv), FixedThetaLine
 (edge-class0, edge-parallel) or Vertex; it raises InfeasibleContactSet when the set
-defines no feature. ``FeatureCache`` memoises it per contact set.
+defines no feature. ``FeatureCache`` memoises it per contact set. A set with several
+applicable branches (two theta* of a parallel pair) returns the best one with the others in
+``feature.alternatives``; ``nearest_branch(feature, poses)`` picks the one the data lie on.
 """
 
-from apo_cspace.features.base import Feature, InfeasibleContactSet
+from apo_cspace.features.base import Feature, InfeasibleContactSet, nearest_branch
 from apo_cspace.features.edges import FixedThetaLine, ThetaEdge
 from apo_cspace.features.facets import Facet
 from apo_cspace.features.factory import feature_for
@@ -23,6 +25,7 @@ __all__ = [
     "ThetaEdge",
     "Vertex",
     "feature_for",
+    "nearest_branch",
 ]
 
 
@@ -33,8 +36,11 @@ class FeatureCache:
         self.table = table
         self._store = {}
 
-    def get(self, contacts):
-        """The Feature of ``contacts`` (raises InfeasibleContactSet like feature_for)."""
+    def get(self, contacts, near=None):
+        """The Feature of ``contacts`` (raises InfeasibleContactSet like feature_for).
+
+        With ``near`` (poses (N, 3)) the branch nearest to them is returned (nearest_branch).
+        """
         key = frozenset(contacts)
         hit = self._store.get(key)
         if hit is None:
@@ -45,7 +51,7 @@ class FeatureCache:
             self._store[key] = hit
         if isinstance(hit, InfeasibleContactSet):
             raise hit
-        return hit
+        return hit if near is None else nearest_branch(hit, near)
 
     def __len__(self):
         return len(self._store)

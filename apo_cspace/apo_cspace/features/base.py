@@ -36,6 +36,9 @@ class Feature:
     kind = "feature"
     dimension = 3
     param_names = ()
+    # Other branches of the same contact set (e.g. the second theta* of a parallel pair when
+    # both are applicable): separate Features, each self-consistent. See nearest_branch.
+    alternatives = ()
 
     def __init__(self, table, contacts, geoms):
         self.table = table
@@ -112,6 +115,23 @@ class Feature:
     def __repr__(self):
         names = ", ".join(str(c) for c in sorted(self.contacts)) or "free"
         return f"<{type(self).__name__} {self.kind} dim {self.dimension}: {names}>"
+
+
+def nearest_branch(feature, poses):
+    """The branch (``feature`` or one of its ``alternatives``) nearest to poses (N, 3).
+
+    Nearest = smallest median metric distance dx^2 + dy^2 + (rho dtheta)^2 between the poses
+    and their projections. A feature without alternatives is returned as is.
+    """
+    if not feature.alternatives:
+        return feature
+    q = as_poses(poses)
+    branches = (feature, *feature.alternatives)
+    cost = []
+    for f in branches:
+        d = f.project(q) - q
+        cost.append(np.median(d[:, 0] ** 2 + d[:, 1] ** 2 + (f.rho * d[:, 2]) ** 2))
+    return branches[int(np.argmin(cost))]
 
 
 def trig(theta):

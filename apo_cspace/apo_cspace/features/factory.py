@@ -111,7 +111,8 @@ def _best(contacts, found):
     """The applicable candidate: the feature with the largest validity margin; raise if none.
 
     Vertices found on several branches (one per theta*) merge into one Vertex whose
-    candidates are the applicable solutions, best first.
+    candidates are the applicable solutions, best first; other applicable lines become the
+    chosen line's ``alternatives``.
     """
     found = sorted(found, key=lambda fm: -fm[1])
     feat, margin = found[0]
@@ -120,6 +121,8 @@ def _best(contacts, found):
     good = [f for f, m in found if m >= -VALID_SLACK]
     if len(good) > 1 and all(isinstance(f, Vertex) for f in good):
         return Vertex(feat.table, contacts, feat.geoms, np.concatenate([f.candidates for f in good]))
+    if len(good) > 1 and all(isinstance(f, FixedThetaLine) for f in good):
+        feat.alternatives = tuple(good[1:])
     return feat
 
 
