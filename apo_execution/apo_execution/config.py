@@ -37,6 +37,12 @@ class SimSettings:
     solver_iterations: int = 50
     friction: float = 0.5
     collision_margin_m: float = 0.0
+    # speculative contacts only this close: Bullet otherwise treats a corner passing a corner
+    # 0.02 mm away as an impact along the diagonal and shoves the peg onto the wall top
+    contact_threshold_m: float = 1e-5
+    # cached contact points are dropped after this much drift (Bullet's default 0.02 m keeps a
+    # stale point of a wall's top face alive while the peg slides past its edge: fake sticking)
+    contact_breaking_m: float = 1e-5
     link_mass_kg: float = 0.5
     link_inertia_kg_m2: float = 1e-4
     position_gain: float = 0.1  # pybullet POSITION_CONTROL gains, in [0, 1]
@@ -44,6 +50,7 @@ class SimSettings:
     peg_z_gap_m: float = 0.001  # the peg floats this far above the table and below the top
     peg_mass_kg: float = 0.05
     grip_force_n: float = 5000.0  # max force of the weld between wrist and peg (rigid grip)
+    grip_erp: float = 0.2  # error reduction of the weld per step (pybullet's default 0.2)
 
 
 @dataclass(frozen=True)
@@ -67,10 +74,11 @@ class Tolerances:
 class HybridSettings:
     """Force-reference mode: small force along each contact normal, impedance elsewhere."""
 
-    normal_force_n: float = 1.0
-    stiffness_n_m: float = 20000.0  # tangent (and free-space) stiffness
-    normal_stiffness_n_m: float = 2000.0  # weak spring along the contact normals
+    normal_force_n: float = 0.5
+    stiffness_n_m: float = 50000.0  # tangent (and free-space) stiffness
+    normal_stiffness_n_m: float = 10000.0  # weaker spring along the contact normals (drift 0.05 mm)
     damping_ratio: float = 1.0
+    extent_margin_m: float = 0.0  # a contact pushes only where its features overlap
 
 
 @dataclass(frozen=True)
@@ -82,6 +90,7 @@ class ExecConfig:
     tol: Tolerances = field(default_factory=Tolerances)
     hybrid: HybridSettings = field(default_factory=HybridSettings)
     mode: str = "position"  # or "hybrid"
+    contact_standoff_m: float = 2e-5  # position mode: command contact samples this far off the surface
     speed_scale: float = 1.0  # fraction of the velocity limits the time parametrisation uses
     record_rate_hz: float = 50.0
 

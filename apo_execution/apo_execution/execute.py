@@ -7,11 +7,13 @@ execution-result format of formats.md plus extra fields).
 
 import math
 import time
+from dataclasses import replace
 
 import numpy as np
 
 from apo_contacts.features import FeatureTable
 from apo_execution.config import ExecConfig
+from apo_execution.contact_geom import standoff_path
 from apo_execution.hybrid import HybridController
 from apo_execution.sim import JOINT_NAMES, GantrySim
 from apo_execution.validate import validate
@@ -29,6 +31,12 @@ class Execution:
         self.goal = np.asarray(path.goal if goal is None else goal, dtype=float)
         self.wall0 = time.perf_counter()
         self.traj, self.refusal = validate(scene, path, config, self.table)
+        if self.refusal is None and config.mode == "position" and config.contact_standoff_m > 0 and path.segments:
+            # the model's contact samples lie exactly on the surfaces: command them a hair off
+            # (a wall flush with a hole's edge otherwise catches the peg on the slightest error)
+            shifted = replace(path, samples=np.column_stack([path.samples[:, 0],
+                                                             standoff_path(self.table, path, config.contact_standoff_m)]))
+            self.traj, self.refusal = validate(scene, shifted, config, self.table)
         self.sim = None
         self.done = self.refusal is not None
         self.stopped = self.jammed = False
@@ -93,7 +101,7 @@ class Execution:
         if self.hybrid is not None:
             q, qd = sim.state()
             contacts = self.path.segments[seg].contacts if seg >= 0 and self.hold_q is None else ()
-            sim.torque(self.hybrid.torque(contacts, q_ref, qd_ref, q, qd))
+            sim.force_xy(self.hybrid.force(contacts, q_ref, qd_ref, q, qd), q_ref[2], qd_ref[2])
         else:
             sim.command(q_ref, qd_ref)
         if self.frame_times and t >= self.frame_times[0]:

@@ -57,7 +57,8 @@ class GantrySim:
         bc = self.bc
         bc.setGravity(*GRAVITY)
         bc.setPhysicsEngineParameter(fixedTimeStep=settings.time_step_s,
-                                     numSolverIterations=settings.solver_iterations, numSubSteps=0)
+                                     numSolverIterations=settings.solver_iterations, numSubSteps=0,
+                                     contactBreakingThreshold=settings.contact_breaking_m)
         self.dt = settings.time_step_s
         self.time = 0.0
         self._table()
@@ -101,7 +102,8 @@ class GantrySim:
             col, vis, c = self._piece_shapes(piece, z0, z1, color)
             body = self.bc.createMultiBody(0, col, vis, basePosition=c)
             self.bc.changeDynamics(body, -1, collisionMargin=self.settings.collision_margin_m,
-                                   lateralFriction=self.settings.friction)
+                                   lateralFriction=self.settings.friction,
+                                   contactProcessingThreshold=self.settings.contact_threshold_m)
             ids.append(body)
         return ids
 
@@ -139,10 +141,10 @@ class GantrySim:
             pos, orn = _world(start, c)
             b = bc.createMultiBody(s.peg_mass_kg / len(pieces), col, vis, basePosition=pos, baseOrientation=orn)
             bc.changeDynamics(b, -1, collisionMargin=s.collision_margin_m, lateralFriction=s.friction,
-                              linearDamping=0, angularDamping=0)
+                              linearDamping=0, angularDamping=0, contactProcessingThreshold=s.contact_threshold_m)
             cid = bc.createConstraint(self.gantry, 2, b, -1, pybullet.JOINT_FIXED, [0, 0, 0],
                                       parentFramePosition=c, childFramePosition=[0, 0, 0])
-            bc.changeConstraint(cid, maxForce=s.grip_force_n)
+            bc.changeConstraint(cid, maxForce=s.grip_force_n, erp=s.grip_erp)
             ids.append(b)
             centres.append(c)
         return ids, np.array(centres)[:, :2]
@@ -165,13 +167,22 @@ class GantrySim:
                 targetVelocity=float(qd[j]), force=float(lim["max_force"][j]), positionGain=s.position_gain,
                 velocityGain=s.velocity_gain, maxVelocity=float(lim["max_velocity"][j]))
 
-    def torque(self, tau):
-        """Torque control: disable the position motors and apply generalised forces tau (3,)."""
-        lim = self.limits.arrays()
-        tau = np.clip(np.asarray(tau, dtype=float), -lim["max_force"], lim["max_force"])
-        self.bc.setJointMotorControlArray(self.gantry, self.joints, pybullet.VELOCITY_CONTROL, forces=[0.0] * 3)
-        self.bc.setJointMotorControlArray(self.gantry, self.joints, pybullet.TORQUE_CONTROL, forces=tau.tolist())
-        return tau
+    def force_xy(self, force, theta, theta_rate=0.0):
+        """Force control of x, y (generalised forces (2,), N, capped) with theta position-controlled.
+
+        Explicit torque control of the light wrist would be unstable at stiff gains and 1 kHz;
+        the translational axes carry the force references.
+        """
+        lim, s = self.limits.arrays(), self.settings
+        f = np.clip(np.asarray(force, dtype=float), -lim["max_force"][:2], lim["max_force"][:2])
+        bc = self.bc
+        bc.setJointMotorControlArray(self.gantry, [0, 1], pybullet.VELOCITY_CONTROL, forces=[0.0, 0.0])
+        bc.setJointMotorControlArray(self.gantry, [0, 1], pybullet.TORQUE_CONTROL, forces=f.tolist())
+        bc.setJointMotorControl2(self.gantry, 2, pybullet.POSITION_CONTROL, targetPosition=float(theta),
+                                 targetVelocity=float(theta_rate), force=float(lim["max_force"][2]),
+                                 positionGain=s.position_gain, velocityGain=s.velocity_gain,
+                                 maxVelocity=float(lim["max_velocity"][2]))
+        return f
 
     def hold(self, q):
         """Hold position q (zero velocity)."""
