@@ -8,6 +8,7 @@ from apo_contacts.contacts import Contact as C
 from apo_contacts.contacts import reduce_contacts
 from apo_cspace.features import FeatureCache, FreeSpace, InfeasibleContactSet, feature_for, nearest_branch
 from apo_cspace.intersect import transition_point
+from apo_cspace.numeric import project_numeric
 
 
 def test_free_space_is_identity(hole):
@@ -151,3 +152,24 @@ def test_two_applicable_wedge_branches():
     facet = feature_for(table, contacts[:1])
     q, info = transition_point(table, facet, feat, q0[None], q0[None])
     assert np.allclose(q, q0) and info["residual_b"] < 1e-12
+
+
+def test_parallel_peg_sides_on_two_pins():
+    """ev+ev with parallel moving edges made real by pins: 2.4 cos + 0.5 sin = 2 (peg width) fixes theta*."""
+    left_pin = [[-1.2, 0.0], [-2.2, 0.1], [-2.2, -0.1]]  # apex b1 = (-1.2, 0) pointing +x
+    right_pin = [[1.2, 0.5], [2.2, 0.4], [2.2, 0.6]]  # apex b2 = (1.2, 0.5) pointing -x
+    table = make_table(PEG, {"lp": left_pin, "rp": right_pin})
+    contacts = [C("ev", "peg/e3", "lp/v0"), C("ev", "peg/e1", "rp/v0")]
+    feat = feature_for(table, contacts)
+    assert feat.kind == "edge-parallel"
+    phi, delta = np.arctan2(0.5, 2.4), np.arccos(2 / np.hypot(2.4, 0.5))
+    thetas = sorted([feat.theta] + [a.theta for a in feat.alternatives])
+    assert np.allclose(thetas, sorted([phi - delta, phi + delta]), atol=1e-12)
+    for branch in (feat, *feat.alternatives):
+        p = np.linspace(0, 4, 41)[:, None]
+        ok = branch.validity(p) > 0  # both contact points inside their sides
+        assert 5 < ok.sum() < 41
+        q = branch.point(p[ok])
+        assert np.max(np.abs(branch.residual(q))) < 1e-12
+        noisy = q + np.random.default_rng(0).normal(0, 0.01, q.shape)
+        assert np.allclose(branch.project(noisy), project_numeric(table, branch.contacts, noisy).poses, atol=1e-9)
