@@ -3,7 +3,9 @@ and sampling-based planning time against modeling time.
 
 Every run executes the same demonstration three ways on the same executor: (a) the raw
 observed poses, (b) the observations smoothed by a Savitzky-Golay filter, (c) the model of
-apo_cspace.model.build_model (position mode, and the hybrid force-reference mode). Success
+apo_cspace.model.build_model: position mode (samples in contact commanded 0.02 mm off the
+modeled surfaces), the same without that standoff ("model-exact"), and the hybrid
+force-reference mode. Success
 is judged against the demonstration's true final pose with the stated tolerances. The raw
 and smoothed paths penetrate the parts, so validation would refuse most of them: they are
 run with the penetration check off (reported as "would be refused"); the model is run
@@ -22,7 +24,7 @@ CLEARANCES_MM = (1.0, 0.6, 0.4, 0.2)  # total clearance of the hole (hole width 
 NOISE = ((0.0002, math.radians(0.1)), (0.0005, math.radians(0.3)), (0.001, math.radians(0.6)))
 SAVGOL_WINDOW, SAVGOL_ORDER = 9, 2
 GRID_MOTION = os.path.join(os.path.dirname(__file__), "data", "bench", "peg-in-hole-wall.json")
-METHODS = ("model", "model-hybrid", "raw", "savgol")
+METHODS = ("model", "model-hybrid", "model-exact", "raw", "savgol")  # exact: no standoff
 
 
 def register(parser):
@@ -141,7 +143,10 @@ def evaluate(scene, demo, sigma_xy):
         base = method.split("-")[0]
         mode = "hybrid" if method.endswith("hybrid") else "position"
         tol = strict if base == "model" else loose
-        res, _ = execute(scene, paths[base], ExecConfig(mode=mode, tol=tol), goal=goal)
+        cfg = ExecConfig(mode=mode, tol=tol)
+        if method.endswith("exact"):
+            cfg = cfg.with_(contact_standoff_m=0.0)
+        res, _ = execute(scene, paths[base], cfg, goal=goal)
         rec = {k: res.get(k) for k in ("success", "jammed", "refused", "reason", "peak_contact_force_n",
                                        "mean_contact_force_n", "final_error", "duration_s", "tracking_error")}
         if base != "model":
