@@ -31,6 +31,6 @@ setup(
             "node = apo_msgs_py.cli_topic:register_node",
             "demo = apo_msgs_py.cli_demo:register",
         ],
-        "apo.bench": [],
+        "apo.bench": ["graph = apo_msgs_py.bench_graph:register"],
     },
 )
