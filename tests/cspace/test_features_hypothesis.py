@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 
 from apo_contacts.contacts import Contact
 from apo_contacts.errors import InputError
-from apo_cspace.features import InfeasibleContactSet, feature_for, nearest_branch
+from apo_cspace.features import InfeasibleContactSet, ThetaEdge, feature_for, nearest_branch
 from apo_cspace.numeric import project_numeric
 
 RANK = {"ve": 1, "vw": 1, "ev": 1, "vv": 2, "ee": 2}
@@ -49,6 +49,14 @@ def test_constructed_feature_contains_the_pose(seed, kinds, nverts):
     if feat.dimension:
         u = feat.params(q0[None])
         assert np.allclose(feat.point(u)[0, :2], q0[:2], atol=1e-8)
+    if feat.dimension == 1:  # q0 is valid, so its parameter lies in a valid interval
+        x = u[0, 0]
+        if isinstance(feat, ThetaEdge):
+            x = (x + np.pi) % (2 * np.pi) - np.pi
+            inside = [lo - 1e-9 <= x + k * 2 * np.pi <= hi + 1e-9 for lo, hi in feat.valid_intervals() for k in (0, 1)]
+        else:
+            inside = [lo - 1e-9 <= x <= hi + 1e-9 for lo, hi in feat.valid_intervals()]
+        assert any(inside), (feat, x, feat.valid_intervals())
     # Analytic projection of a perturbed pose == the numeric one.
     q = q0 + rng.normal(0, 0.01, 3)
     if feat.dimension in (1, 2) and feat.kind not in ("edge-class0", "edge-parallel"):

@@ -97,3 +97,26 @@ def test_class0_theta_branch_and_full_metric(hole):
     assert proj[0, 2] == pytest.approx(4 * np.pi)
     num = project_numeric(hole, f.contacts, q)
     assert np.allclose(proj, num.poses, atol=1e-9)
+
+
+def test_valid_intervals_of_edges(hole):
+    t3 = feature_for(hole, CASES[4][1])
+    (lo, hi), = t3.valid_intervals()
+    assert lo == pytest.approx(0.102822, abs=1e-6) and hi == pytest.approx(0.585686, abs=1e-6)
+    assert t3.validity([[lo + 1e-9]])[0] >= 0 > t3.validity([[lo - 1e-6]])[0]
+    (lo, hi), = feature_for(hole, CASES[6][1]).valid_intervals()
+    assert (lo, hi) == pytest.approx((0.0, 10.8))
+    wedge = feature_for(hole, CASES[7][1])
+    (lo, hi), = wedge.valid_intervals()
+    assert wedge.point([[lo]])[0, 1] == pytest.approx(-1.886796, abs=1e-6)  # starts at T3's lower end
+    assert wedge.validity([[lo + 1e-9], [hi - 1e-9]]).min() >= 0 > wedge.validity([[hi + 1e-6]])[0]
+
+
+def test_valid_interval_wrapping_through_pi():
+    """BL on b1 is valid for theta in [-pi/2, pi/2]; in a world turned by pi that is [pi/2, 3 pi/2]."""
+    from cspace_scenes import LEFT, PEG, RIGHT, make_table
+
+    turn = lambda poly: (-np.asarray(poly, dtype=float)).tolist()  # noqa: E731  (rotation by pi)
+    table = make_table(PEG, {"left": turn(LEFT), "right": turn(RIGHT)})
+    (lo, hi), = feature_for(table, [C("vv", "peg/v0", "left/v2")]).valid_intervals()
+    assert lo == pytest.approx(np.pi / 2, abs=1e-9) and hi == pytest.approx(3 * np.pi / 2, abs=1e-9)

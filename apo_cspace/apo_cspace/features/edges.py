@@ -4,6 +4,9 @@ import numpy as np
 
 from apo_cspace.features.base import Feature, as_poses, trig, unwrap_to
 
+RANGE_GRID = 2881  # theta samples on [-pi, pi] when searching a theta-edge's valid intervals (0.125 deg)
+RANGE_STEPS = 50  # bisection steps refining each interval end
+
 # Cramer's determinant below this is a pole of a class-3 edge (moving edge parallel to the
 # fixed edge): the solution runs off to infinity there, clamping keeps it finite and far.
 DET_FLOOR = 1e-12
@@ -50,6 +53,40 @@ class ThetaEdge(Feature):
         t, _ = solve_pair(self._rows_n, self._rows_k, theta)
         return np.column_stack([t, theta])
 
+    def valid_intervals(self):
+        """Theta intervals [(lo, hi), ...] where validity >= 0, ends refined by bisection.
+
+        An interval that wraps through theta = pi is returned once, with hi > pi.
+        """
+        grid = np.linspace(-np.pi, np.pi, RANGE_GRID)
+        ok = self.validity(grid[:, None]) >= 0
+        if ok.all():
+            return [(-np.pi, np.pi)]
+        if not ok.any():
+            return []
+        start = int(np.flatnonzero(~ok)[0])  # roll so that the scan starts and ends outside
+        order = np.r_[start : len(grid) - 1, 0 : start + 1]
+        th = grid[order]
+        th = np.where(np.arange(len(th)) >= len(grid) - 1 - start, th + 2 * np.pi, th)
+        inside = ok[order]
+        out = []
+        edges = np.flatnonzero(np.diff(inside.astype(int)))
+        for k in range(0, len(edges) - 1, 2):
+            lo = self._refine(th[edges[k]], th[edges[k] + 1])
+            hi = self._refine(th[edges[k + 1] + 1], th[edges[k + 1]])
+            out.append((lo, hi))
+        return [(lo - 2 * np.pi, hi - 2 * np.pi) if lo > np.pi else (lo, hi) for lo, hi in out]
+
+    def _refine(self, outside, inside):
+        """The validity boundary between a theta outside and one inside (bisection)."""
+        for _ in range(RANGE_STEPS):
+            mid = 0.5 * (outside + inside)
+            if self.validity(np.array([[mid]]))[0] >= 0:
+                inside = mid
+            else:
+                outside = mid
+        return float(inside)
+
     def determinant(self, theta):
         """Cramer's determinant D(theta) (N,): zero at a pole."""
         return solve_pair(self._rows_n, self._rows_k, np.asarray(theta, dtype=float).reshape(-1))[1]
@@ -94,3 +131,19 @@ class FixedThetaLine(Feature):
         out = self.point(self.params(q))
         out[:, 2] = unwrap_to(out[:, 2], q[:, 2])
         return out
+
+    def valid_intervals(self):
+        """The p interval [(lo, hi)] where validity >= 0 (every perimeter parameter is linear in p), or []."""
+        if self.angle_margin(self.theta)[0] < 0:
+            return []
+        q = self.point(np.array([[0.0], [1.0]]))
+        p = self.p_values(q[:, :2], q[:, 2])  # (2, P): p_i at line p = 0 and p = 1
+        lo, hi = -np.inf, np.inf
+        for b, a, length in zip(p[0], p[1] - p[0], self._pl, strict=True):
+            if abs(a) < 1e-15:
+                if not 0 <= b <= length:
+                    return []
+                continue
+            ends = sorted(((0 - b) / a, (length - b) / a))
+            lo, hi = max(lo, ends[0]), min(hi, ends[1])
+        return [(float(lo), float(hi))] if lo <= hi else []
