@@ -41,12 +41,16 @@ def make_node():
             th_tol = declare(self, "goal_tolerance_rad", Tolerances.goal_theta_rad, "success: angle error [rad]")
             pen = declare(self, "max_penetration_m", Tolerances.max_penetration_m,
                           "validation: deepest allowed overlap of a path sample with a fixed part [m]")
+            standoff = declare(self, "contact_standoff_m", ExecConfig.contact_standoff_m,
+                               "position mode: command samples in contact this far off the modeled surfaces [m]")
             if mode not in ("position", "hybrid"):
                 raise InputError("parameters", "mode", f"{mode!r} is not position or hybrid")
-            if not 0 < speed <= 1 or self.rate_hz <= 0 or self.rtf <= 0 or min(pos_tol, th_tol, pen) <= 0:
-                raise InputError("parameters", None, "speed_scale in (0, 1]; rates, factor, tolerances > 0")
+            if not 0 < speed <= 1 or self.rate_hz <= 0 or self.rtf <= 0 or min(pos_tol, th_tol, pen) <= 0 \
+                    or not 0 <= standoff < 1e-3:
+                raise InputError("parameters", None, "speed_scale in (0, 1]; rates, factor, tolerances > 0; "
+                                 "contact_standoff_m in [0, 0.001)")
             tol = Tolerances(goal_position_m=pos_tol, goal_theta_rad=th_tol, max_penetration_m=pen)
-            self.cfg = ExecConfig(mode=mode, speed_scale=speed, tol=tol)
+            self.cfg = ExecConfig(mode=mode, speed_scale=speed, tol=tol, contact_standoff_m=standoff)
             self.scene = self.table = self.execution = None
             self.model_json = None
             self.pending_path = None
