@@ -279,7 +279,9 @@ class StereoBag:
                 part = topic.split("/")[1]
                 self.ground_truth.setdefault(part, {})[stamp_seconds(msg.header.stamp)] = matrix_from_pose(msg.pose)
         self.damage = reader.damage
-        if self.frames_read == 0 and self.damage is None:
+        if self.frames_read == 0 and self.damage is not None:
+            raise InputError(self.path, None, self.damage)
+        if self.frames_read == 0:
             missing = [t for t in (LEFT_IMAGE, RIGHT_IMAGE) if t not in reader.topics and "/" + t not in reader.topics]
             what = f"no topic {', '.join(missing)}" if missing else "no complete stereo pair"
             raise InputError(self.path, None, f"{what} in the bag")

@@ -126,6 +126,12 @@ def evaluate(model, scene_pts, T_ref_part, max_corr):
     return float(res.fitness), float(res.inlier_rmse)
 
 
+def evaluate_points(points, scene_pts, max_corr):
+    """Share of ``points`` with a scene point within ``max_corr`` [m]."""
+    res = reg.evaluate_registration(cloud(points), cloud(scene_pts), max_corr, np.eye(4))
+    return float(res.fitness)
+
+
 def fixture_model(fixed_models, seam_m=0.0005):
     """One rigid model of all fixed parts (world frame), without wall samples on seams.
 

@@ -33,7 +33,7 @@ def wall_residuals(polygon, pts, pose, band=WALL_BAND_M):
     rel = body[:, None, :] - a[None, :, :]
     s = np.einsum("kij,ij->ki", rel, n)
     u = np.einsum("kij,ij->ki", rel, d)
-    ok = (np.abs(s) < band) & (u > -band) & (u < length + band)
+    ok = (np.abs(s) < band) & (u > band) & (u < length - band)  # corners are ambiguous
     s_masked = np.where(ok, np.abs(s), np.inf)
     i = np.argmin(s_masked, axis=1)
     use = np.isfinite(s_masked[np.arange(len(pts)), i])

@@ -38,6 +38,13 @@ def procedural_texture(rng, span_m, contrast=1.0, base=128):
     return np.repeat(img[:, :, None], 3, axis=2)
 
 
+def hand_size(scene):
+    """(x, y, z) extent [m] of the hand box: HAND_SIZE_M, narrowed for small parts."""
+    ext = np.ptp(scene.moving.polygon, axis=0)
+    hx, hy, hz = HAND_SIZE_M
+    return min(hx, 1.5 * ext[0]), min(hy, 0.4 * ext[1]), hz
+
+
 class StereoRenderer:
     """Renders a scene's stereo pair for moving-part poses; one DIRECT client per instance."""
 
@@ -53,7 +60,7 @@ class StereoRenderer:
         self._add_prism(table, contrast=TABLE_CONTRAST, base=90)
         self.hand = None
         if hand:
-            hx, hy, hz = HAND_SIZE_M
+            hx, hy, hz = hand_size(scene)
             box = Prism("hand", np.array([[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]]) / 2, 0.0, hz)
             self.hand = self._add_prism(box, contrast=0.8, base=170)
         self.set_hand(None)

@@ -11,24 +11,27 @@ Pipeline per frame (stage times in ``FrameResult.stage_ms``):
    refined by ICP and gated like a tracked pose.
 
 A pose is trusted only if it passes every gate (points, fitness, RMSE, lying flat on the
-plane); an untrusted frame keeps no pose, and the next frame re-acquires globally.
+plane); an untrusted frame keeps no pose. A lost part is re-acquired globally; that pose is
+only a hypothesis (the frame stays untrusted) until ICP tracking from it passes the gates.
 """
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import cv2
 import numpy as np
 import shapely
 
 from apo_perception.camera import pose_matrix, transform_points
-from apo_perception.icp import PartModel, evaluate, fixture_model, global_register, icp
-from apo_perception.prisms import scene_prisms
+from apo_perception.icp import PartModel, evaluate, evaluate_points, fixture_model, global_register, icp
 from apo_perception.planar import refine_planar
+from apo_perception.prisms import scene_prisms
 from apo_perception.stereo import Matcher, StereoConfig, backproject, disparity_range, drop_discontinuities
 
 GRID_CELL_M = 0.0005
+_D, _A = 0.004, math.radians(5.0)
+LOCAL_STARTS = [(0, 0, -_A), (0, 0, _A), (_D, 0, 0), (-_D, 0, 0), (0, _D, 0), (0, -_D, 0), (0, 0, -2 * _A), (0, 0, 2 * _A)]
 
 
 @dataclass(frozen=True)
@@ -45,7 +48,7 @@ class TrackerConfig:
     max_fixed_points: int = 2500
     max_moving_points: int = 5000
     min_points: int = 200
-    min_fitness: float = 0.93
+    min_fitness: float = 0.9
     max_rmse_m: float = 0.0012
     max_tilt_deg: float = 2.0
     max_height_m: float = 0.002
@@ -54,6 +57,10 @@ class TrackerConfig:
     jump_px: float = 3.0  # disparity jumps: pixels next to them are dropped
     planar_refine: bool = True
     max_refine_shift_m: float = 0.002
+    min_coverage: float = 0.2  # of the top face (a hand may hide most of it)
+    max_see_through: float = 0.08  # share of model points the camera sees behind
+    see_through_m: float = 0.004
+    corner_clear_m: float = 0.003  # wall points this close to a concave corner (table, fixture top) are biased
     seed: int = 0
 
 
@@ -147,7 +154,7 @@ class Tracker:
         self.fixture = fixture_model(self.fixed)
         self.height = prisms[0].z1
         fixed_pts = np.concatenate([b.polygon for b in scene.fixed])
-        reach = float(np.ptp(scene.moving.polygon, axis=0).max()) + 0.02
+        reach = 2 * float(np.ptp(scene.moving.polygon, axis=0).max()) + 0.02
         lo, hi = fixed_pts.min(axis=0) - reach, fixed_pts.max(axis=0) + reach
         self.grid = WorldGrid(lo, hi)
         self.work_box = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (0.0, self.height)])
@@ -157,16 +164,25 @@ class Tracker:
             for k, b in enumerate(scene.fixed)
         ]
         self.fixed_band = np.any([self.grid.mask(b.polygon, config.fixed_clear_m) for b in scene.fixed], axis=0)
-        dmin, dnum = disparity_range(rig, self.work_box)
-        self.matcher = Matcher(StereoConfig(config.stereo_method, dmin, dnum))
+        self.corner_band = np.any([self.grid.mask(b.polygon, config.corner_clear_m) for b in scene.fixed], axis=0)
+        self._matchers = {}
         self.T_world_cam = np.asarray(rig.T_world_left, float).copy()
         self.last = None if initial_pose is None else np.asarray(initial_pose, float)
         self.prev = None
         self.lost = initial_pose is None
         self.rng = np.random.default_rng(config.seed)
         self._fixture_vis = None
+        self._top_idx = np.nonzero(self.moving.normals[:, 2] > 0.5)[0]
 
     # ---- helpers -------------------------------------------------------------------
+
+    def _matcher(self, boxes):
+        """A matcher whose disparity search covers the boxes (cached per range)."""
+        rig = replace(self.rig, T_world_left=self.T_world_cam)
+        key = disparity_range(rig, np.concatenate(boxes))
+        if key not in self._matchers:
+            self._matchers[key] = Matcher(StereoConfig(self.config.stereo_method, *key))
+        return self._matchers[key]
 
     def _window(self, boxes):
         """Image (rows, cols) ranges covering world boxes (list of (8, 3))."""
@@ -201,7 +217,44 @@ class Tracker:
             fit.points >= c.min_points and fit.fitness >= c.min_fitness and fit.rmse <= c.max_rmse_m
             and abs(z) <= c.max_height_m and tilt <= math.radians(c.max_tilt_deg)
         )
-        return ok, planar
+        if not ok:
+            return False, planar
+        return self.see_through(T_world_part) <= c.max_see_through and self.coverage(T_world_part) >= c.min_coverage, planar
+
+    def coverage(self, T_world_part):
+        """Share of the model's top face (never hidden by the lower fixture) with scene points near it."""
+        top = self._top_idx
+        p = transform_points(T_world_part, self.moving.points[top])
+        box = self._moving_box(planar_from_matrix(T_world_part)[0], 0.003)
+        free = self._free
+        inbox = np.all((free[:, :2] >= box[0, :2]) & (free[:, :2] <= box[-1, :2]), axis=1)
+        if inbox.sum() < 10:
+            return 0.0
+        return evaluate_points(p, free[inbox], self.config.max_corr_m)
+
+    def see_through(self, T_world_part):
+        """Share of the model's camera-facing points where the camera sees *behind* them.
+
+        A measured surface farther than the model (by ``see_through_m``) means the part
+        is not there: the strongest test against a pose that fits a subset of the
+        points (a slid or turned fit). Occluders (hand, fixture) are nearer, not farther.
+        """
+        c = self.config
+        disp = self._disp
+        T = np.linalg.inv(self.T_world_cam) @ T_world_part
+        idx = self.moving.visible(T)
+        p = transform_points(T, self.moving.points[idx])
+        z = p[:, 2]
+        u = np.rint(self.rig.fx * p[:, 0] / z + self.rig.cx).astype(int)
+        v = np.rint(self.rig.fy * p[:, 1] / z + self.rig.cy).astype(int)
+        inside = (u >= 0) & (v >= 0) & (u < disp.shape[1]) & (v < disp.shape[0]) & (z > 0)
+        d_meas = disp[v[inside], u[inside]]
+        d_pred = self.rig.fx * self.rig.baseline / z[inside]
+        valid = np.isfinite(d_meas)
+        if valid.sum() < 20:
+            return 1.0
+        slack = d_pred[valid] * c.see_through_m / z[inside][valid]
+        return float(np.mean(d_meas[valid] < d_pred[valid] - slack))
 
     # ---- per frame -------------------------------------------------------------------
 
@@ -212,31 +265,21 @@ class Tracker:
         pred = None if self.lost else self._predict()
         t0 = time.perf_counter()
         boxes = [self.work_box] if pred is None else [self._fixed_box(), self._moving_box(pred, c.moving_margin_m)]
-        disp = self.matcher.compute(left, right, *self._window(boxes))
+        disp = self._matcher(boxes).compute(left, right, *self._window(boxes))
+        self._disp = disp
         t1 = time.perf_counter()
-        cam_pts, _ = backproject(self.rig, drop_discontinuities(disp, c.jump_px))
-        world = transform_points(self.T_world_cam, cam_pts)
-        z = world[:, 2]
-        keep = (z > c.table_clear_m) & (z < self.height + 0.003)
-        cam_pts, world = cam_pts[keep], world[keep]
-        fixed_crops = []
-        not_moving = None
-        if pred is not None:
-            pm = self.grid.mask(self.moving.prism.polygon @ _rot(pred[2]).T + pred[:2], 0.003)
-            not_moving = ~self.grid.lookup(pm, world[:, :2])
-        low = world[:, 2] < self.scene.thickness + 0.003
-        for k in range(len(self.fixed)):
-            sel = low & self.grid.lookup(self.fixed_masks[k], world[:, :2])
-            if not_moving is not None:
-                sel &= not_moving
-            fixed_crops.append(_subsample(cam_pts[sel], c.max_fixed_points, self.rng))
-        band = self.grid.lookup(self.fixed_band, world[:, :2]) & (world[:, 2] < self.scene.thickness + c.fixed_clear_m)
+        cam_all, _ = backproject(self.rig, drop_discontinuities(disp, c.jump_px))
         t2 = time.perf_counter()
-        self._track_fixed(fixed_crops, res)
-        # the world points of the moving crop, with the refined camera pose
-        world = transform_points(self.T_world_cam, cam_pts)
-        free = world[~band]
+        for _ in range(2 if self._fixture_vis is None else 1):  # first frame: the prior may be off
+            self._track_fixed(self._fixed_crops(cam_all, pred), res)
         t3 = time.perf_counter()
+        world = transform_points(self.T_world_cam, cam_all)
+        z = world[:, 2]
+        world = world[(z > c.table_clear_m) & (z < self.height + 0.003)]
+        band = self.grid.lookup(self.fixed_band, world[:, :2]) & (world[:, 2] < self.scene.thickness + c.fixed_clear_m)
+        free = world[~band]
+        self._free = free
+        t2 += time.perf_counter() - t3  # cropping counts as cloud time
         fit, source = None, "icp"
         if pred is not None:
             box = self._moving_box(pred, c.moving_margin_m)
@@ -247,7 +290,7 @@ class Tracker:
             fit = icp(self.moving, crop, T0, c.max_corr_m, c.icp_iterations, vis)
             ok, planar = self._gate(fit, fit.T)
             if not ok:
-                fit = None
+                fit, planar, source = self._local_search(free, pred)
         t4 = time.perf_counter()
         if fit is None:
             fit, planar, source = self._reacquire(free)
@@ -255,12 +298,16 @@ class Tracker:
         name = self.moving.prism.name
         if fit is not None and c.planar_refine:
             planar = self._refine(free, planar)
-        if fit is not None:
+        if fit is not None and source == "global":
+            # a re-acquisition is a hypothesis: tracked from in the next frame, never output itself
+            res.quality[name] = Quality(fit.fitness, fit.rmse, fit.points, False, source)
+            self.prev, self.last, self.lost = None, self._unwrap(planar), False
+        elif fit is not None:
             planar = self._unwrap(planar)
             res.planar = planar
             res.T_cam_part[name] = np.linalg.inv(self.T_world_cam) @ fit.T
             res.quality[name] = Quality(fit.fitness, fit.rmse, fit.points, True, source)
-            self.prev, self.last, self.lost = (self.last if not self.lost else None), planar, False
+            self.prev, self.last, self.lost = self.last, planar, False
         else:
             res.quality[name] = Quality(0.0, float("nan"), 0, False, "none")
             self.lost, self.prev = True, None
@@ -270,11 +317,36 @@ class Tracker:
         }
         return res
 
+    def _fixed_crops(self, cam_all, pred):
+        """Per fixed part, the points (camera frame) on its dilated footprint, off the moving part."""
+        c = self.config
+        world = transform_points(self.T_world_cam, cam_all)
+        z = world[:, 2]
+        low = (z > c.table_clear_m) & (z < self.scene.thickness + 0.003)
+        cam_pts, world = cam_all[low], world[low]
+        not_moving = None
+        if pred is not None:
+            pm = self.grid.mask(self.moving.prism.polygon @ _rot(pred[2]).T + pred[:2], 0.003)
+            not_moving = ~self.grid.lookup(pm, world[:, :2])
+        crops = []
+        for k in range(len(self.fixed)):
+            sel = self.grid.lookup(self.fixed_masks[k], world[:, :2])
+            if not_moving is not None:
+                sel &= not_moving
+            crops.append(_subsample(cam_pts[sel], c.max_fixed_points, self.rng))
+        return crops
+
     def _refine(self, free, planar):
         """Planar (x, y, theta) from the wall points near the fitted pose (see ``planar``)."""
+        c = self.config
         box = self._moving_box(planar, 0.004)
         inbox = np.all((free[:, :2] >= box[0, :2]) & (free[:, :2] <= box[-1, :2]), axis=1)
-        out = refine_planar(self.moving.prism.polygon, self.height, free[inbox], planar)
+        pts = free[inbox]
+        z = pts[:, 2]
+        corner = (z < c.corner_clear_m) | (
+            (z < self.scene.thickness + c.corner_clear_m) & self.grid.lookup(self.corner_band, pts[:, :2])
+        )
+        out = refine_planar(self.moving.prism.polygon, self.height, pts[~corner], planar)
         if out is None:
             return planar
         q = out[0]
@@ -305,22 +377,52 @@ class Tracker:
             q = evaluate(m, part, T_cam_world, c.max_corr_m)
             res.quality[name] = Quality(q[0], q[1], len(part), ok and len(part) > 0)
 
+    def _local_search(self, free, pred):
+        """ICP from starts around the prediction (fast motion, a rough first pose): best gated fit."""
+        best = (None, None, "none")
+        for dx, dy, dth in LOCAL_STARTS:
+            start = pred + (dx, dy, dth)
+            fit = self._local_fit(free, pose_matrix(*start))
+            if fit is None:
+                continue
+            ok, planar = self._gate(fit, fit.T)
+            if ok and (best[0] is None or fit.fitness > best[0].fitness):
+                best = (fit, planar, "icp")
+        return best
+
     def _reacquire(self, free):
         """Global registration of the moving part in the working volume (the points off the fixture).
 
-        Each RANSAC result and its half-turn about the footprint centroid (symmetric parts
-        match both ways) is refined by ICP on the local crop and gated; the best fitness
+        FPFH + RANSAC locates the part; a box-like prism matches itself in several
+        orientations, so each result also seeds upright hypotheses at its place: the
+        yaw from the principal axis of the nearby points (4 quarter turns, for symmetric
+        parts). Each is refined by ICP on the local crop and gated; the best fitness
         wins, ties broken by closeness to the last trusted pose.
         """
         c = self.config
         best = None
-        centroid = self.moving.prism.polygon.mean(axis=0)
-        half_turn = pose_matrix(*(centroid - _rot(math.pi) @ centroid), math.pi)
+        poly = self.moving.prism.polygon
+        centroid = poly.mean(axis=0)
+        radius = 0.6 * float(np.hypot(*np.ptp(poly, axis=0)))
+        body_axis = _principal_angle(self.moving.points[self.moving.normals[:, 2] > 0.5, :2])
+        tried = []
         for k in range(c.global_attempts):
             T = global_register(self.moving, free, seed=c.seed + k)
             if T is None:
                 continue
-            for T0 in (T, T @ half_turn):
+            at = transform_points(T, np.array([[*centroid, self.height / 2]]))[0, :2]
+            if any(np.hypot(*(at - p)) < 0.005 for p in tried):
+                continue
+            tried.append(at)
+            near = free[(np.hypot(free[:, 0] - at[0], free[:, 1] - at[1]) < radius) & (free[:, 2] > c.corner_clear_m)]
+            starts = [T]
+            if len(near) >= c.min_points:
+                m = near[:, :2].mean(axis=0)
+                phi = _principal_angle(near[:, :2]) - body_axis
+                for q in range(4):
+                    th = phi + q * math.pi / 2
+                    starts.append(pose_matrix(*(m - _rot(th) @ centroid), th))
+            for T0 in starts:
                 fit = self._local_fit(free, T0)
                 if fit is None:
                     continue
@@ -329,7 +431,7 @@ class Tracker:
                     continue
                 score = round(fit.fitness, 2)
                 if self.last is not None:
-                    score -= 0.02 * abs(_wrap(planar[2] - self.last[2])) + 0.2 * np.hypot(*(planar[:2] - self.last[:2]))
+                    score -= 0.1 * abs(_wrap(planar[2] - self.last[2])) + 2.0 * np.hypot(*(planar[:2] - self.last[:2]))
                 if best is None or score > best[0]:
                     best = (score, fit, planar)
         if best is None:
@@ -357,6 +459,13 @@ class Tracker:
             planar = planar.copy()
             planar[2] = self.last[2] + _wrap(planar[2] - self.last[2])
         return planar
+
+
+def _principal_angle(xy):
+    """Direction [rad] of the principal axis of 2-D points (N, 2)."""
+    d = xy - xy.mean(axis=0)
+    w, v = np.linalg.eigh(d.T @ d)
+    return math.atan2(v[1, -1], v[0, -1])
 
 
 def _rot(theta):

@@ -6,10 +6,13 @@ Modes (parameter ``mode``):
   ``tracker/<part>/pose`` unchanged (stamp, frame, values). These are logged observations,
   replayed as they were recorded: no tracking happens in this mode.
 
-(The stereo mode, images -> ICP poses, is added by the perception engineer with its own core.)
+- ``stereo``: tracks the parts in ``stereo/{left,right}/image_raw`` (+ camera_info, the
+  ``scene`` topic or parameter ``scene_file``, the extrinsic prior on ``/tf_static``) with
+  ``apo_perception.tracker``; publishes trusted poses of the moving part on
+  ``tracker/<part>/pose`` and every frame's quality on ``tracker/quality``.
 """
 
-MODES = ("logged",)
+MODES = ("logged", "stereo")
 
 
 def make_node():
@@ -26,6 +29,12 @@ def make_node():
             if self.mode not in MODES:
                 raise ParameterProblem(f"parameter mode: {self.mode!r} is not one of {', '.join(MODES)}")
             self.subs, self.pubs, self.counts = [], {}, {}
+            if self.mode == "stereo":
+                from apo_perception.stereo_node import StereoMode
+
+                self.stereo = StereoMode(self, declare(self, "scene_file", "", "scene JSON (default: the scene topic)"),
+                                         declare(self, "stereo_method", "bm", "disparity: bm or sgbm"))
+                return
             for part in self.parts:
                 try:
                     src, dst = topics.logged_pose(part), topics.tracker_pose(part)

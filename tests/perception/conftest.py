@@ -1,4 +1,4 @@
-"""Small stereo bags (10 frames, 320x240) rendered once per test session."""
+"""Small stereo bags (10 frames, 640x480) rendered once per test session."""
 
 import numpy as np
 import pytest
@@ -23,7 +23,7 @@ def _record(folder, name, jump=0.0):
     if jump:
         poses[5:, :2] += jump * np.array([np.cos(0.5), np.sin(0.5)])
         poses[5:, 1] += 0.06  # out of the hole, clear of the fixture
-    rig = rig_for_scene(scene, poses, size=(320, 240))
+    rig = rig_for_scene(scene, poses, size=(640, 480))  # 320x240 halves the wall points: too few for the gates
     return record(scene, t, poses, folder / name, rig, seed=3), scene, poses
 
 

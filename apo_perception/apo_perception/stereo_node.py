@@ -1,0 +1,121 @@
+"""The tracker node's stereo mode: ROS messages in, ``apo_perception.tracker`` core, poses out.
+
+Kept apart from ``tracker_node`` (owned by the graph side) so that node stays a thin switch.
+"""
+
+import json
+
+import numpy as np
+
+from apo_perception.tracker import Tracker, TrackerConfig
+
+
+def _image(msg):
+    data = np.frombuffer(bytes(msg.data), np.uint8).reshape(msg.height, msg.step)
+    if msg.encoding == "mono8":
+        return data[:, : msg.width].copy()
+    rgb = data[:, : 3 * msg.width].reshape(msg.height, msg.width, 3).astype(np.float32)
+    w = np.array((0.299, 0.587, 0.114) if msg.encoding == "rgb8" else (0.114, 0.587, 0.299))
+    return np.clip(rgb @ w, 0, 255).astype(np.uint8)
+
+
+class StereoMode:
+    """Subscriptions, pairing of left/right by stamp, and publishing for one tracker node."""
+
+    def __init__(self, node, scene_file, method):
+        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+        from tf2_msgs.msg import TFMessage
+
+        from apo_msgs_py import topics
+        from apo_msgs_py.node_util import ParameterProblem, publisher, subscribe
+
+        if method not in ("bm", "sgbm"):
+            raise ParameterProblem(f"parameter stereo_method: {method!r} is not bm or sgbm")
+        self.node, self.config, self.topics = node, TrackerConfig(stereo_method=method), topics
+        self.scene = self.infos = None
+        self.infos, self.T_world_left, self.tracker, self.pending = {}, None, None, {}
+        if scene_file:
+            from apo_contacts.scene import load_scene
+
+            self.scene = load_scene(scene_file)
+        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self.subs = [
+            subscribe(node, topics.SCENE, self.on_scene),
+            subscribe(node, topics.STEREO_LEFT_INFO, lambda m: self.infos.setdefault("left", m)),
+            subscribe(node, topics.STEREO_RIGHT_INFO, lambda m: self.infos.setdefault("right", m)),
+            subscribe(node, topics.STEREO_LEFT_IMAGE, lambda m: self.on_image("left", m)),
+            subscribe(node, topics.STEREO_RIGHT_IMAGE, lambda m: self.on_image("right", m)),
+            node.create_subscription(TFMessage, "/tf_static", self.on_tf, latched),
+        ]
+        self.quality_pub = publisher(node, topics.TRACKER_QUALITY)
+        self.pose_pub = None
+        node.get_logger().info(f"mode stereo: tracking {topics.STEREO_LEFT_IMAGE.name} + right ({method})")
+
+    def on_scene(self, msg):
+        if self.scene is None:
+            from apo_contacts.errors import InputError
+            from apo_contacts.scene import scene_from_json
+
+            try:
+                self.scene = scene_from_json(json.loads(msg.data), source="scene topic")
+            except (ValueError, InputError) as e:
+                self.node.get_logger().error(f"scene topic: {e}")
+
+    def on_tf(self, msg):
+        from apo_perception.bagio import LEFT_FRAME, WORLD, matrix_from_quat
+
+        for tr in msg.transforms:
+            if tr.header.frame_id.lstrip("/") == WORLD and tr.child_frame_id == LEFT_FRAME:
+                r, v = tr.transform.rotation, tr.transform.translation
+                self.T_world_left = matrix_from_quat((r.x, r.y, r.z, r.w), (v.x, v.y, v.z))
+
+    def on_image(self, side, msg):
+        stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        slot = self.pending.setdefault(stamp, {})
+        slot[side] = msg
+        if len(slot) < 2:
+            return
+        del self.pending[stamp]
+        for old in [k for k in self.pending if k < stamp]:
+            del self.pending[old]
+        if not self._ready():
+            self.node.get_logger().warn("stereo pair before scene, camera_info and /tf_static: skipped", throttle_duration_sec=5.0)
+            return
+        res = self.tracker.step(stamp, _image(slot["left"]), _image(slot["right"]))
+        self._publish(res, slot["left"].header.stamp)
+
+    def _ready(self):
+        if self.tracker is not None:
+            return True
+        if self.scene is None or len(self.infos) < 2 or self.T_world_left is None:
+            return False
+        from apo_perception.camera import rig_from_camera_info
+
+        def fields(m):
+            return {"width": m.width, "height": m.height, "p": list(m.p)}
+
+        rig = rig_from_camera_info(fields(self.infos["left"]), fields(self.infos["right"]), self.T_world_left)
+        self.tracker = Tracker(self.scene, rig, self.config, initial_pose=self.scene.extra.get("initial_pose"))
+        self.pose_pub = self.node.create_publisher(
+            self.topics.tracker_pose(self.scene.moving.name).msg_class(), self.topics.tracker_pose(self.scene.moving.name).name,
+            self.topics.tracker_pose(self.scene.moving.name).qos_profile())
+        return True
+
+    def _publish(self, res, stamp):
+        from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
+        from apo_msgs_py.convert import pose_stamped_to_msg
+
+        if res.trusted:
+            msg = pose_stamped_to_msg(res.t, res.planar)
+            msg.header.stamp = stamp
+            self.pose_pub.publish(msg)
+        arr = DiagnosticArray()
+        arr.header.stamp = stamp
+        arr.header.frame_id = "world"
+        for name, q in res.quality.items():
+            values = {"fitness": q.fitness, "rmse_m": q.rmse, "points": q.points, "trusted": q.trusted, "source": q.source}
+            arr.status.append(DiagnosticStatus(level=DiagnosticStatus.OK if q.trusted else DiagnosticStatus.WARN,
+                                               name=f"tracker/{name}", message="trusted" if q.trusted else "untrusted",
+                                               values=[KeyValue(key=k, value=str(v)) for k, v in values.items()]))
+        self.quality_pub.publish(arr)

@@ -1,0 +1,56 @@
+"""Tracker accuracy on a short bag, lost-track recovery, and the planar refinement."""
+
+import numpy as np
+
+from apo_perception.evaluate import accuracy
+from apo_perception.planar import refine_planar
+from apo_perception.track import track_bag
+
+
+def test_tracks_short_bag_against_ground_truth(short_bag):
+    path, scene, _ = short_bag
+    results, bag = track_bag(path, scene)
+    acc = accuracy(results, bag)
+    assert acc.trusted >= 7, [r.quality[r.moving] for r in results]
+    # ten frames only: looser than the issue targets (measured on the bundled bags by apo bench perception)
+    assert np.median(acc.pos_err) < 0.0012
+    assert np.degrees(np.median(acc.theta_err)) < 1.0
+    assert np.percentile(acc.pos_err, 95) < 0.0025
+    for r in results:
+        assert set(r.T_cam_part) >= {scene.moving.name, *(b.name for b in scene.fixed)} or not r.trusted
+        q = r.quality[r.moving]
+        assert (q.fitness > 0.9 and q.points >= 200) if r.trusted else q.source == "none"
+
+
+def test_recovers_after_a_jump(jump_bag):
+    path, scene, poses = jump_bag
+    results, bag = track_bag(path, scene)
+    assert sum(r.trusted for r in results[:5]) >= 3
+    after = results[5:]
+    assert any(r.quality[r.moving].source == "global" for r in after[:2])
+    assert sum(r.trusted for r in after) >= 4
+    for r, q in zip(results, poses, strict=True):
+        if r.trusted:  # a trusted pose is never a wrong one
+            assert np.hypot(*(r.planar[:2] - q[:2])) < 0.003
+            assert abs(r.planar[2] - q[2]) < np.radians(2)
+
+
+def test_planar_refinement_recovers_pose_from_wall_points():
+    rng = np.random.default_rng(0)
+    poly = np.array([[-0.01, 0.0], [0.01, 0.0], [0.01, 0.06], [-0.01, 0.06]])
+    true = np.array([0.003, -0.002, 0.2])
+    c, s = np.cos(true[2]), np.sin(true[2])
+    R = np.array([[c, -s], [s, c]])
+    pts = []
+    for i in (1, 2):  # two visible walls
+        a, b = poly[i], poly[(i + 1) % 4]
+        u = rng.uniform(0, 1, 400)
+        xy = (a + u[:, None] * (b - a)) @ R.T + true[:2]
+        pts.append(np.column_stack([xy, rng.uniform(0.002, 0.025, 400)]))
+    pts = np.concatenate(pts)
+    pts[:, :2] += rng.normal(0, 2e-4, (len(pts), 2))
+    q, used, rmse = refine_planar(poly, 0.03, pts, true + [0.001, -0.001, 0.02])
+    assert used > 700 and rmse < 4e-4
+    assert np.hypot(*(q[:2] - true[:2])) < 5e-5 and abs(q[2] - true[2]) < 1e-3
+    # a single wall leaves the pose undetermined: no refinement
+    assert refine_planar(poly, 0.03, pts[:400], true) is None
