@@ -68,6 +68,7 @@ class Fit:
     fitness: float
     rmse: float
     points: int
+    residuals: np.ndarray = None  # (K, 2): scene point index, inlier distance [m] (from ``icp``)
 
 
 COARSE_TO_FINE = (4.0, 2.0, 1.0)  # correspondence distances, multiples of the final one
@@ -93,7 +94,13 @@ def icp(model, scene_pts, T_ref_part, max_corr, iterations, model_idx=None, scal
             reg.ICPConvergenceCriteria(relative_fitness=1e-7, relative_rmse=1e-7, max_iteration=iterations),
         )
         T = np.asarray(res.transformation)
-    return Fit(np.linalg.inv(T), float(res.fitness), float(res.inlier_rmse), len(scene_pts))
+    pairs = np.asarray(res.correspondence_set)
+    residuals = None
+    if len(pairs):
+        src = np.asarray(scene_pts, float)[pairs[:, 0]] @ T[:3, :3].T + T[:3, 3]
+        tgt = model.points[idx][pairs[:, 1]]
+        residuals = np.column_stack([pairs[:, 0], np.linalg.norm(src - tgt, axis=1)])
+    return Fit(np.linalg.inv(T), float(res.fitness), float(res.inlier_rmse), len(scene_pts), residuals)
 
 
 def global_register(model, scene_pts, seed=0):

@@ -5,8 +5,10 @@ Pipeline per frame (stage times in ``FrameResult.stage_ms``):
 1. ``disparity``: match the rows that the parts' predicted boxes cover;
 2. ``cloud``: back-project, move into the world by the current camera estimate and crop
    per part (rasterised footprints in the world plane);
-3. ``icp``: fixed parts first (each gives ``T_world_cam``; their weighted mean defines the
-   assembly plane), then the moving part, each initialised from its previous pose;
+3. ``icp``: the fixed parts first, registered jointly as one rigid fixture (their frames are
+   the world, so the fit is ``T_world_cam`` and defines the assembly plane), then the moving
+   part, each initialised from its previous pose; the moving part's planar pose is then
+   refined from its wall points (``planar``);
 4. ``global``: only when the moving part is lost: FPFH + RANSAC on the working volume,
    refined by ICP and gated like a tracked pose.
 
@@ -24,12 +26,13 @@ import numpy as np
 import shapely
 
 from apo_perception.camera import pose_matrix, transform_points
-from apo_perception.icp import PartModel, evaluate, evaluate_points, fixture_model, global_register, icp
+from apo_perception.icp import PartModel, evaluate_points, fixture_model, global_register, icp
 from apo_perception.planar import refine_planar
 from apo_perception.prisms import scene_prisms
 from apo_perception.stereo import Matcher, StereoConfig, backproject, disparity_range, drop_discontinuities
 
 GRID_CELL_M = 0.0005
+TRACK_SCALES = (2.0, 1.0)  # ICP stages from a predicted pose (local search and global use 4, 2, 1)
 _D, _A = 0.004, math.radians(5.0)
 LOCAL_STARTS = [(0, 0, -_A), (0, 0, _A), (_D, 0, 0), (-_D, 0, 0), (0, _D, 0), (0, -_D, 0), (0, 0, -2 * _A), (0, 0, 2 * _A)]
 
@@ -45,12 +48,12 @@ class TrackerConfig:
     moving_margin_m: float = 0.010  # moving crop: predicted footprint dilated by this
     table_clear_m: float = 0.0015  # points below this height belong to the table
     fixed_clear_m: float = 0.0012  # fixed surface band excluded from the moving crop
-    max_fixed_points: int = 2500
-    max_moving_points: int = 5000
+    max_fixed_points: int = 1200
+    max_moving_points: int = 3000
     min_points: int = 200
     min_fitness: float = 0.9
     max_rmse_m: float = 0.0012
-    max_tilt_deg: float = 2.0
+    max_tilt_deg: float = 4.0  # the planar refinement removes smaller tilts
     max_height_m: float = 0.002
     max_step_m: float = 0.03  # larger jumps between trusted frames are not believed by ICP
     global_attempts: int = 3
@@ -126,9 +129,10 @@ class WorldGrid:
         return m.astype(bool)
 
     def lookup(self, mask, xy):
+        """Values of a grid image (bool or labels) at world points (N, 2); 0 outside the grid."""
         ij = np.floor((xy - self.lo) / self.cell).astype(np.int64)
         ok = (ij[:, 0] >= 0) & (ij[:, 1] >= 0) & (ij[:, 0] < self.shape[1]) & (ij[:, 1] < self.shape[0])
-        out = np.zeros(len(xy), bool)
+        out = np.zeros(len(xy), mask.dtype)
         out[ok] = mask[ij[ok, 1], ij[ok, 0]]
         return out
 
@@ -163,6 +167,9 @@ class Tracker:
             self.grid.mask(b.polygon, config.fixed_margin_m) & ~np.any([o for j, o in enumerate(own) if j != k] or [np.zeros_like(own[0])], axis=0)
             for k, b in enumerate(scene.fixed)
         ]
+        self.fixed_labels = np.zeros(self.grid.shape, np.uint8)
+        for k, m in enumerate(self.fixed_masks):
+            self.fixed_labels[m & (self.fixed_labels == 0)] = k + 1
         self.fixed_band = np.any([self.grid.mask(b.polygon, config.fixed_clear_m) for b in scene.fixed], axis=0)
         self.corner_band = np.any([self.grid.mask(b.polygon, config.corner_clear_m) for b in scene.fixed], axis=0)
         self._matchers = {}
@@ -240,7 +247,10 @@ class Tracker:
         points (a slid or turned fit). Occluders (hand, fixture) are nearer, not farther.
         """
         c = self.config
-        disp = self._disp
+        if self._disp_near is None:  # nearest surface within a pixel: silhouette rounding is no evidence
+            d = np.where(np.isfinite(self._disp), self._disp, -1.0).astype(np.float32)
+            self._disp_near = np.where(cv2.dilate(d, np.ones((3, 3), np.uint8)) > 0, cv2.dilate(d, np.ones((3, 3), np.uint8)), np.nan)
+        disp = self._disp_near
         T = np.linalg.inv(self.T_world_cam) @ T_world_part
         idx = self.moving.visible(T)
         p = transform_points(T, self.moving.points[idx])
@@ -266,12 +276,12 @@ class Tracker:
         t0 = time.perf_counter()
         boxes = [self.work_box] if pred is None else [self._fixed_box(), self._moving_box(pred, c.moving_margin_m)]
         disp = self._matcher(boxes).compute(left, right, *self._window(boxes))
-        self._disp = disp
+        self._disp, self._disp_near = disp, None
         t1 = time.perf_counter()
         cam_all, _ = backproject(self.rig, drop_discontinuities(disp, c.jump_px))
         t2 = time.perf_counter()
         for _ in range(2 if self._fixture_vis is None else 1):  # first frame: the prior may be off
-            self._track_fixed(self._fixed_crops(cam_all, pred), res)
+            self._track_fixed(self._fixed_crops(cam_all, pred), res, first=self._fixture_vis is None)
         t3 = time.perf_counter()
         world = transform_points(self.T_world_cam, cam_all)
         z = world[:, 2]
@@ -287,7 +297,7 @@ class Tracker:
             crop = _subsample(free[inbox], c.max_moving_points, self.rng)
             T0 = pose_matrix(*pred)
             vis = self.moving.visible(np.linalg.inv(self.T_world_cam) @ T0)
-            fit = icp(self.moving, crop, T0, c.max_corr_m, c.icp_iterations, vis)
+            fit = icp(self.moving, crop, T0, c.max_corr_m, c.icp_iterations, vis, TRACK_SCALES)
             ok, planar = self._gate(fit, fit.T)
             if not ok:
                 fit, planar, source = self._local_search(free, pred)
@@ -328,13 +338,10 @@ class Tracker:
         if pred is not None:
             pm = self.grid.mask(self.moving.prism.polygon @ _rot(pred[2]).T + pred[:2], 0.003)
             not_moving = ~self.grid.lookup(pm, world[:, :2])
-        crops = []
-        for k in range(len(self.fixed)):
-            sel = self.grid.lookup(self.fixed_masks[k], world[:, :2])
-            if not_moving is not None:
-                sel &= not_moving
-            crops.append(_subsample(cam_pts[sel], c.max_fixed_points, self.rng))
-        return crops
+        label = self.grid.lookup(self.fixed_labels, world[:, :2])
+        if not_moving is not None:
+            label = np.where(not_moving, label, 0)
+        return [_subsample(cam_pts[label == k + 1], c.max_fixed_points, self.rng) for k in range(len(self.fixed))]
 
     def _refine(self, free, planar):
         """Planar (x, y, theta) from the wall points near the fitted pose (see ``planar``)."""
@@ -346,7 +353,7 @@ class Tracker:
         corner = (z < c.corner_clear_m) | (
             (z < self.scene.thickness + c.corner_clear_m) & self.grid.lookup(self.corner_band, pts[:, :2])
         )
-        out = refine_planar(self.moving.prism.polygon, self.height, pts[~corner], planar)
+        out = refine_planar(self.moving.prism.polygon, self.height, _subsample(pts[~corner], 2500, self.rng), planar)
         if out is None:
             return planar
         q = out[0]
@@ -359,23 +366,30 @@ class Tracker:
         lo, hi = pts.min(axis=0), pts.max(axis=0)
         return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (0.0, self.scene.thickness)])
 
-    def _track_fixed(self, crops, res):
+    def _track_fixed(self, crops, res, first=False):
         """Register the fixed parts jointly (one rigid fixture) -> ``T_world_cam``; per-part quality."""
         c = self.config
         crop = np.concatenate(crops)
         T0 = np.linalg.inv(self.T_world_cam)  # fixture frame = world
         if self._fixture_vis is None:
             self._fixture_vis = self.fixture.visible(T0)
-        fit = icp(self.fixture, crop, T0, c.max_corr_m, c.icp_iterations, self._fixture_vis) if len(crop) else None
+        scales = (4.0, 2.0, 1.0) if first else (1.0,)  # the fixture is static: one fine stage after the first frame
+        fit = icp(self.fixture, crop, T0, c.max_corr_m, c.icp_iterations, self._fixture_vis, scales) if len(crop) else None
         ok = fit is not None and fit.points >= c.min_points and fit.fitness >= c.min_fitness and fit.rmse <= c.max_rmse_m
         if ok:
             self.T_world_cam = np.linalg.inv(fit.T)
         T_cam_world = np.linalg.inv(self.T_world_cam)
-        for m, part in zip(self.fixed, crops, strict=True):
+        start = 0
+        for m, part in zip(self.fixed, crops, strict=True):  # per-part quality from the joint fit's inliers
             name = m.prism.name
             res.T_cam_part[name] = T_cam_world
-            q = evaluate(m, part, T_cam_world, c.max_corr_m)
-            res.quality[name] = Quality(q[0], q[1], len(part), ok and len(part) > 0)
+            n = len(part)
+            r = fit.residuals if fit is not None and fit.residuals is not None else np.zeros((0, 2))
+            d = r[(r[:, 0] >= start) & (r[:, 0] < start + n), 1]
+            start += n
+            fitness = len(d) / n if n else 0.0
+            rmse = float(np.sqrt(np.mean(d**2))) if len(d) else float("nan")
+            res.quality[name] = Quality(fitness, rmse, n, ok and n > 0)
 
     def _local_search(self, free, pred):
         """ICP from starts around the prediction (fast motion, a rough first pose): best gated fit."""
