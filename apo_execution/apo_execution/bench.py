@@ -31,7 +31,7 @@ def register(parser):
     """Execution benchmark: physics check, success rates and forces, planning vs modeling time."""
     parser.add_argument("--part", choices=("physics", "bundled", "grid", "planner", "all"), default="all")
     parser.add_argument("--runs", type=int, default=3, help="seeds per bundled demo and per grid cell")
-    parser.add_argument("--plan-runs", type=int, default=2, help="planner attempts per clearance")
+    parser.add_argument("--plan-runs", type=int, default=5, help="planner attempts per clearance")
     parser.add_argument("--plan-time-limit", type=float, default=60.0, help="seconds per planner attempt")
     parser.add_argument("--plan-range", type=float, default=0.003,
                         help="RRTConnect range [m] (3 mm solved fastest of 3 mm, 10 mm, OMPL's default)")
@@ -161,9 +161,13 @@ def _med(v):
 
 
 def _summary(label, records):
-    """Print one table of per-method rates and forces; returns it as a dict."""
+    """Print one table of per-method rates and forces; returns it as a dict.
+
+    "of run": successes among the runs that were executed (not refused by validation);
+    "refused": refused, or (raw, savgol: run anyway) would have been refused.
+    """
     print(f"  {label}")
-    print(f"    {'method':<13} {'runs':>4} {'success':>8} {'jammed':>6} {'refused':>7} {'peak N med':>10} "
+    print(f"    {'method':<13} {'runs':>4} {'success':>8} {'of run':>7} {'jammed':>6} {'refused':>7} {'peak N med':>10} "
           f"{'peak N max':>10} {'mean N med':>10} {'final err mm':>12}")
     table = {}
     for m in METHODS:
@@ -178,11 +182,13 @@ def _summary(label, records):
         peak = [r["peak_contact_force_n"] for r in ran]
         mean = [r["mean_contact_force_n"] for r in ran]
         err = [r["final_error"]["position_m"] * 1e3 for r in ran]
-        row = {"runs": n, "success": ok, "jammed": jam, "refused_or_would_be": ref, "peak_n_median": _med(peak),
+        row = {"runs": n, "success": ok, "executed": len(ran), "jammed": jam, "refused_or_would_be": ref,
+               "peak_n_median": _med(peak),
                "peak_n_max": max(peak) if peak else float("nan"), "mean_n_median": _med(mean),
                "final_error_mm_median": _med(err)}
         table[m] = row
-        print(f"    {m:<13} {n:>4} {100 * ok / n:7.1f}% {jam:>6} {ref:>7} {row['peak_n_median']:>10.2f} "
+        of_run = f"{ok}/{len(ran)}"
+        print(f"    {m:<13} {n:>4} {100 * ok / n:7.1f}% {of_run:>7} {jam:>6} {ref:>7} {row['peak_n_median']:>10.2f} "
               f"{row['peak_n_max']:>10.2f} {row['mean_n_median']:>10.2f} {row['final_error_mm_median']:>12.3f}",
               flush=True)
     return table

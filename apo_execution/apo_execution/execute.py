@@ -47,6 +47,7 @@ class Execution:
         self.dt = self.sim.dt
         self.end_time = self.traj.duration + config.tol.settle_s
         self.hold_q = None
+        self._next = (None, None)
         self.stuck_s = 0.0
         n_seg = max(len(path.segments), 1)
         self.seg_peak = np.zeros(n_seg)
@@ -95,6 +96,8 @@ class Execution:
         t = sim.time
         if self.hold_q is not None:
             q_ref, qd_ref, k = self.hold_q, np.zeros(3), None
+        elif self._next[0] == t:
+            q_ref, qd_ref, k = self._next[1]
         else:
             q_ref, qd_ref, k = self.traj.sample(t)
         seg = int(self.path.segment_of[self.traj.index[k]]) if k is not None else -1
@@ -120,7 +123,11 @@ class Execution:
         self.seg_peak[s] = max(self.seg_peak[s], force)
         self.seg_sum[s] += force
         self.seg_steps[s] += 1
-        q_now = self.hold_q if self.hold_q is not None else self.traj.sample(sim.time)[0]
+        if self.hold_q is not None:
+            q_now = self.hold_q
+        else:
+            self._next = (sim.time, self.traj.sample(sim.time))  # also the next step's reference
+            q_now = self._next[1][0]
         e = q_now - pose  # tracking error against the reference at the time of the reading
         ep, eth = math.hypot(e[0], e[1]), abs(e[2])
         if self.hold_q is None:

@@ -49,6 +49,7 @@ class GantrySim:
     def __init__(self, scene, limits=None, settings=None, start=(0.0, 0.0, 0.0)):
         limits, settings = limits or GantryLimits(), settings or SimSettings()
         self.scene, self.limits, self.settings = scene, limits, settings
+        self._lim = limits.arrays()
         import sys
 
         sys.stdout.flush()
@@ -64,6 +65,8 @@ class GantrySim:
         self._table()
         self.fixed_ids = [self._prism_body(b.polygon, 0.0, scene.thickness, FIXED_COLOR) for b in scene.fixed]  # list per part
         self.fixed_names = [b.name for b in scene.fixed]
+        self.owner = {i: b for ids, b in zip(self.fixed_ids, self.fixed_names, strict=True) for i in ids}
+        self.cid = bc._client
         self.gantry = self._gantry()
         self.joints = [0, 1, 2]
         for j, q in zip(self.joints, start, strict=True):
@@ -151,8 +154,8 @@ class GantrySim:
 
     def peg_pose(self):
         """The peg's actual pose (x, y, theta) from its first piece (not the joint readings)."""
-        pos, orn = self.bc.getBasePositionAndOrientation(self.peg_ids[0])
-        th = self.bc.getEulerFromQuaternion(orn)[2]
+        pos, orn = pybullet.getBasePositionAndOrientation(self.peg_ids[0], physicsClientId=self.cid)
+        th = pybullet.getEulerFromQuaternion(orn)[2]
         c, s = np.cos(th), np.sin(th)
         cx, cy = self.peg_centres[0]
         return np.array([pos[0] - (c * cx - s * cy), pos[1] - (s * cx + c * cy), th])
@@ -160,12 +163,12 @@ class GantrySim:
     # --- control and state --------------------------------------------------------------
     def command(self, q, qd=(0.0, 0.0, 0.0)):
         """Position control toward q with velocity feed-forward qd (force-capped)."""
-        lim, s = self.limits.arrays(), self.settings
+        lim, s = self._lim, self.settings
         for j in range(3):
-            self.bc.setJointMotorControl2(
+            pybullet.setJointMotorControl2(
                 self.gantry, j, pybullet.POSITION_CONTROL, targetPosition=float(q[j]),
                 targetVelocity=float(qd[j]), force=float(lim["max_force"][j]), positionGain=s.position_gain,
-                velocityGain=s.velocity_gain, maxVelocity=float(lim["max_velocity"][j]))
+                velocityGain=s.velocity_gain, maxVelocity=float(lim["max_velocity"][j]), physicsClientId=self.cid)
 
     def force_xy(self, force, theta, theta_rate=0.0):
         """Force control of x, y (generalised forces (2,), N, capped) with theta position-controlled.
@@ -173,7 +176,7 @@ class GantrySim:
         Explicit torque control of the light wrist would be unstable at stiff gains and 1 kHz;
         the translational axes carry the force references.
         """
-        lim, s = self.limits.arrays(), self.settings
+        lim, s = self._lim, self.settings
         f = np.clip(np.asarray(force, dtype=float), -lim["max_force"][:2], lim["max_force"][:2])
         bc = self.bc
         bc.setJointMotorControlArray(self.gantry, [0, 1], pybullet.VELOCITY_CONTROL, forces=[0.0, 0.0])
@@ -190,7 +193,7 @@ class GantrySim:
 
     def step(self, n=1):
         for _ in range(n):
-            self.bc.stepSimulation()
+            pybullet.stepSimulation(physicsClientId=self.cid)
         self.time += n * self.dt
 
     def state(self):
@@ -201,11 +204,12 @@ class GantrySim:
     def contact_force(self):
         """Sum of contact normal forces (N) on the peg, per fixed part (dict) and deepest penetration (m)."""
         per, depth = {}, 0.0
-        for bodies, name in zip(self.fixed_ids, self.fixed_names, strict=True):
-            pts = [p for body in bodies for peg in self.peg_ids for p in self.bc.getContactPoints(peg, body)]
-            if pts:
-                per[name] = float(sum(p[9] for p in pts))
-                depth = max(depth, -min(p[8] for p in pts))
+        for peg in self.peg_ids:
+            for p in pybullet.getContactPoints(bodyA=peg, physicsClientId=self.cid):
+                name = self.owner.get(p[2])
+                if name is not None:
+                    per[name] = per.get(name, 0.0) + p[9]
+                    depth = max(depth, -p[8])
         return float(sum(per.values())), per, depth
 
     def close(self):

@@ -8,6 +8,7 @@ the velocity limits allow and are stretched where the cubic's velocity or accele
 exceeds a limit, until none does.
 """
 
+import bisect
 from dataclasses import dataclass
 
 import numpy as np
@@ -35,23 +36,32 @@ class Trajectory:
     def duration(self):
         return float(self.t[-1])
 
+    def __post_init__(self):
+        # per-interval power-basis coefficients of the Hermite cubics, in s = (t - t_k) / h
+        h = np.diff(self.t)[:, None]
+        q0, q1 = self.q[:-1], self.q[1:]
+        m0, m1 = self.m[:-1] * h, self.m[1:] * h
+        coef = np.stack([q0, m0, 3 * (q1 - q0) - 2 * m0 - m1, 2 * (q0 - q1) + m0 + m1], axis=1)
+        object.__setattr__(self, "_coef", coef)  # (n-1, 4, 3)
+        object.__setattr__(self, "_h", h[:, 0])
+        object.__setattr__(self, "_tlist", self.t.tolist())
+
     def sample(self, time):
         """Commanded (q (3,), qd (3,), k) at a time (clamped to the ends).
 
         k is the waypoint the current interval starts from (the last waypoint once at the end).
         """
-        if time <= 0 or len(self.t) == 1:
+        n = len(self._tlist)
+        if time <= 0 or n == 1:
             return self.q[0].copy(), np.zeros(3), 0
-        if time >= self.t[-1]:
-            return self.q[-1].copy(), np.zeros(3), len(self.t) - 1
-        k = min(max(int(np.searchsorted(self.t, time, side="right")) - 1, 0), len(self.t) - 2)
-        h = self.t[k + 1] - self.t[k]
-        s = (time - self.t[k]) / h
-        q0, q1, m0, m1 = self.q[k], self.q[k + 1], self.m[k] * h, self.m[k + 1] * h
-        h00, h10, h01, h11 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, -2 * s**3 + 3 * s**2, s**3 - s**2
-        d00, d10, d01, d11 = 6 * s**2 - 6 * s, 3 * s**2 - 4 * s + 1, -6 * s**2 + 6 * s, 3 * s**2 - 2 * s
-        q = h00 * q0 + h10 * m0 + h01 * q1 + h11 * m1
-        qd = (d00 * q0 + d10 * m0 + d01 * q1 + d11 * m1) / h
+        if time >= self._tlist[-1]:
+            return self.q[-1].copy(), np.zeros(3), n - 1
+        k = min(max(bisect.bisect_right(self._tlist, time) - 1, 0), n - 2)
+        h = self._h[k]
+        s = (time - self._tlist[k]) / h
+        c0, c1, c2, c3 = self._coef[k]
+        q = c0 + s * (c1 + s * (c2 + s * c3))
+        qd = (c1 + s * (2 * c2 + 3 * s * c3)) / h
         return q, qd, k
 
     def peak_velocity(self):
