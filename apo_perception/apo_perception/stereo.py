@@ -73,8 +73,14 @@ class Matcher:
         c0, c1 = cols if cols is not None else (0, w)
         pad = c.block_size // 2 + 1
         a, b = max(0, r0 - pad), min(h, r1 + pad)
-        ca, cb = max(0, c0 - c.min_disparity - c.num_disparities - pad), min(w, c1 + pad)
-        raw = self.matcher.compute(np.ascontiguousarray(left[a:b, ca:cb]), np.ascontiguousarray(right[a:b, ca:cb]))
+        need = c0 - c.min_disparity - c.num_disparities - pad  # first column the search needs
+        ca, cb = max(0, need), min(w, c1 + pad)
+        L, R = left[a:b, ca:cb], right[a:b, ca:cb]
+        extra = max(0, -need)  # OpenCV leaves the first min+num columns empty: pad instead of losing them
+        if extra:
+            L = cv2.copyMakeBorder(L, 0, 0, extra, 0, cv2.BORDER_REPLICATE)
+            R = cv2.copyMakeBorder(R, 0, 0, extra, 0, cv2.BORDER_REPLICATE)
+        raw = self.matcher.compute(np.ascontiguousarray(L), np.ascontiguousarray(R))[:, extra:]
         disp = np.full(left.shape, np.nan, np.float32)
         part = raw.astype(np.float32) / 16.0
         part[raw <= (c.min_disparity - 1) * 16] = np.nan

@@ -280,7 +280,9 @@ class Tracker:
         t1 = time.perf_counter()
         cam_all, _ = backproject(self.rig, drop_discontinuities(disp, c.jump_px))
         t2 = time.perf_counter()
-        for _ in range(2 if self._fixture_vis is None else 1):  # first frame: the prior may be off
+        if pred is None and self._fixture_vis is not None:
+            self._keep_fixed(res)  # the lost part's points may lie on the fixture: keep the (static) camera pose
+        for _ in range(0 if pred is None and self._fixture_vis is not None else 2 if self._fixture_vis is None else 1):
             self._track_fixed(self._fixed_crops(cam_all, pred), res, first=self._fixture_vis is None)
         t3 = time.perf_counter()
         world = transform_points(self.T_world_cam, cam_all)
@@ -390,6 +392,13 @@ class Tracker:
             fitness = len(d) / n if n else 0.0
             rmse = float(np.sqrt(np.mean(d**2))) if len(d) else float("nan")
             res.quality[name] = Quality(fitness, rmse, n, ok and n > 0)
+
+    def _keep_fixed(self, res):
+        """Fixed parts at the last camera estimate, marked untrusted for this frame."""
+        T_cam_world = np.linalg.inv(self.T_world_cam)
+        for m in self.fixed:
+            res.T_cam_part[m.prism.name] = T_cam_world
+            res.quality[m.prism.name] = Quality(0.0, float("nan"), 0, False, "none")
 
     def _local_search(self, free, pred):
         """ICP from starts around the prediction (fast motion, a rough first pose): best gated fit."""

@@ -27,9 +27,9 @@ def test_truncated_bag_tracks_frames_before_damage(short_bag, tmp_path, capsys):
     with open(mcap, "rb") as f:
         chunks = make_reader(f).get_summary().chunk_indexes
     assert len(chunks) >= 2
-    last = chunks[-1]
+    mid = chunks[len(chunks) // 2]
     data = mcap.read_bytes()
-    mcap.write_bytes(data[: last.chunk_start_offset + last.chunk_length // 2])  # cut inside the last chunk
+    mcap.write_bytes(data[: mid.chunk_start_offset + mid.chunk_length // 2])  # cut inside a middle chunk
     out = tmp_path / "obs.csv"
     code = main(["track", "--bag", str(cut), "--scene", str(_scene_file(tmp_path, scene)), "-o", str(out), "-q"])
     err = capsys.readouterr().err.strip().splitlines()
