@@ -113,18 +113,19 @@ def transition_point(
 def _times(ka, kb, t_a, t_b):
     if t_a is None or t_b is None:
         ta, tb = np.arange(-ka, 0, dtype=float), np.arange(0, kb, dtype=float)
-        return ta, tb, -0.5
+        return ta, tb, (-0.5 if ka and kb else (-1.0 if ka else 0.0))
     ta, tb = np.asarray(t_a, dtype=float).reshape(-1), np.asarray(t_b, dtype=float).reshape(-1)
     if not len(ta) or not len(tb):
         return ta, tb, float(ta[-1] if len(ta) else tb[0])
     return ta, tb, 0.5 * (ta[-1] + tb[0])
 
 
-def fit_at_transition(ta, ya, tb, yb, t_star, fit="kink"):
-    """Value (d,) at t_star of a line in time through ya (Ka, d) then yb (Kb, d), kinked at t_star.
+def fit_at_transition(ta, ya, tb, yb, t_star, fit="line"):
+    """Value (d,) at t_star of a line in time through ya (Ka, d) then yb (Kb, d).
 
-    With at least two samples on each side the two slopes are independent (the motion often
-    changes speed at a transition); with fewer, one line; with one sample, that sample.
+    ``fit="kink"``: with at least two samples on each side the two slopes are independent
+    (for motions that change speed at the transition); otherwise one line. ``"mean"``: the
+    average of the two sides' means. One sample: that sample.
     """
     ya, yb = np.atleast_2d(ya), np.atleast_2d(yb)
     y = np.concatenate([ya, yb])
@@ -160,9 +161,32 @@ def _on_feature(feat, ta, obs_a, tb, obs_b, t_star, q_ref, fit):
     if feat.dimension == 3:
         return q_ref
     u = fit_at_transition(ta, feat.params(obs_a), tb, feat.params(obs_b), t_star, fit)
+    if feat.dimension == 1:
+        u = _clamp_to_valid(feat, u)
     q = feat.point(u[None, :])[0]
     q[2] = unwrap_to(q[2], q_ref[2])
     return q
+
+
+def _clamp_to_valid(feat, u):
+    """A 1-D parameter moved to the nearest end of the feature's valid intervals when outside them.
+
+    Noise can place the fitted transition just past the end of the union edge's valid part
+    (typically where the edge ends at a vertex); the true transition lies inside it.
+    """
+    x = float(u[0])
+    best, best_d = x, np.inf
+    periodic = feat.param_names == ("theta",)
+    for lo, hi in feat.valid_intervals():
+        if periodic:  # intervals are given on one 2 pi branch; shift them next to x
+            k = np.round((x - 0.5 * (lo + hi)) / (2 * np.pi))
+            lo, hi = lo + 2 * np.pi * k, hi + 2 * np.pi * k
+        if lo <= x <= hi:
+            return u
+        y = lo if x < lo else hi
+        if abs(y - x) < best_d:
+            best, best_d = y, abs(y - x)
+    return np.array([best])
 
 
 def alternating_projection(feat_a, feat_b, q0, tol=AP_TOL, max_cycles=AP_MAX_CYCLES):

@@ -9,8 +9,6 @@ provisional segmentation while a demonstration is still running (the path_modele
 and its ``finish`` is exactly ``build_model`` on everything it was given.
 """
 
-import dataclasses
-import math
 import time
 from dataclasses import dataclass, field
 
@@ -18,16 +16,16 @@ import numpy as np
 
 from apo_contacts.collision import penetration_depth
 from apo_contacts.contacts import Contact, format_contact_set
-from apo_contacts.detect import detect_pairs
+from apo_contacts.detect import detect_pairs, true_contacts
 from apo_contacts.features import FeatureTable
-from apo_cspace.features import FeatureCache
+from apo_cspace.boundary import drop_transit_runs, refine_boundaries
+from apo_cspace.features import FeatureCache, InfeasibleContactSet
 from apo_cspace.intersect import transition_point
 from apo_cspace.pathfit import fit_on_feature
 from apo_cspace.segment import SegmentParams, segment
 from apo_cspace.select import FREE, SelectionParams, score_candidates
-from apo_cspace.smooth import VARIANCE_FACTOR, local_quadratic
 
-NEIGHBOURS = 4  # observations of each segment used to place a transition point
+VERTEX_CONTACT_EPS = 1e-7  # m: contacts that hold exactly at a c-space vertex
 PATH_SAMPLES_PER_INTERVAL = 2
 
 
@@ -35,9 +33,15 @@ PATH_SAMPLES_PER_INTERVAL = 2
 class ModelParams:
     selection: SelectionParams
     segmentation: SegmentParams = SegmentParams()
-    smooth: float = 1e-3
     window: int = 2
-    smooth_half: int = 3  # selection runs on locally smoothed observations (smooth.py); 0 = raw
+    # A boundary may move by n // boundary_frames frames to its hinge fit (boundary.py; 0 = off):
+    # at low frame rates the per-frame choice is already within a frame, at high ones the
+    # selection's Occam bias spans several frames.
+    boundary_frames: int = 40
+    # Interior runs of at most max(1, n // transit_frames) frames are a c-space vertex or edge
+    # passed through on the way (a vertex sliding over a corner) or a glitch, not a segment
+    # of their own: a path segment needs two observations to be fitted.
+    transit_frames: int = 200
 
     @staticmethod
     def for_scene(scene, sigma=None):
@@ -125,21 +129,24 @@ def build_model(scene, t, poses, params=None, progress=None):
     pairs = detect_pairs(table, poses, scene.tolerances)
     timing["detect_s"] = time.perf_counter() - clock
     report("contacts", n, n)
-    if params.smooth_half:
-        sel_poses = local_quadratic(t, poses, params.smooth_half)
-        sel_params = dataclasses.replace(params.selection, sigma=params.selection.sigma * math.sqrt(VARIANCE_FACTOR[params.smooth_half]))
-    else:
-        sel_poses, sel_params = poses, params.selection
-    cands = score_candidates(table, features, sel_poses, pairs, sel_params, params.window)
+    cands = score_candidates(table, features, poses, pairs, params.selection, params.window)
     timing["select_s"] = time.perf_counter() - clock - sum(timing.values())
     report("selection", n, n)
     seg = segment(cands, n, params.segmentation)
+    window = n // params.boundary_frames if params.boundary_frames else 0
+    transit = max(1, n // params.transit_frames) if params.transit_frames else 0
+    runs = drop_transit_runs(seg.runs, transit)
+    if window:
+        runs = refine_boundaries(table, t, poses, runs, cands.states, window)
+        runs = drop_transit_runs(runs, transit)  # a boundary moved onto its neighbour's
+    if runs != seg.runs:
+        seg = _relabel(seg, runs, cands.states, table, features, poses, params.selection, params.segmentation.outlier_cost)
     segments = [
-        Segment(cands.states[sid], features.get(cands.states[sid]), a, b, float(t[a]), float(t[b]))
+        Segment(*_named_state(table, features, cands.states[sid], poses[a]), a, b, float(t[a]), float(t[b]))
         for sid, a, b in seg.runs
     ]
     timing["segment_s"] = time.perf_counter() - clock - sum(timing.values())
-    _place_transitions(table, segments, t, poses, seg.outlier)
+    _place_transitions(table, segments, t, poses, seg.outlier, params)
     timing["intersect_s"] = time.perf_counter() - clock - sum(timing.values())
     corrected, path = _fit_segments(table, segments, t, poses, seg.outlier, params)
     timing["fit_s"] = time.perf_counter() - clock - sum(timing.values())
@@ -153,18 +160,105 @@ def build_model(scene, t, poses, params=None, progress=None):
     return Model(scene.name, t, poses, corrected, labels, seg.outlier, distance, segments, path, timing)
 
 
-def _place_transitions(table, segments, t, poses, outlier):
-    """Compute each segment's start/end: the intersection with its neighbours' features."""
+def _relabel(seg, runs, states, table, features, sel_poses, sel_params, outlier_cost):
+    """The segmentation with moved boundaries; frames that changed state are scored for it."""
+    from apo_cspace.segment import Segmentation
+    from apo_cspace.select import score_set
+
+    labels = seg.labels.copy()
+    for sid, a, b in runs:
+        labels[a : b + 1] = sid
+    cost = seg.cost.copy()
+    for i in np.flatnonzero((labels != seg.labels) & ~np.isfinite(cost[np.arange(len(labels)), labels])):  # not scored yet
+        sid = labels[i]
+        _, c, _ = score_set(table, features, states[sid], sel_poses[i : i + 1], sel_params)
+        cost[i, sid] = c[0]
+    outlier = cost[np.arange(len(labels)), labels] >= outlier_cost
+    merged = []
+    for sid, a, b in runs:
+        if merged and merged[-1][0] == sid:
+            merged[-1] = (sid, merged[-1][1], b)
+        else:
+            merged.append((sid, a, b))
+    return Segmentation(labels, outlier, merged, cost)
+
+
+def _named_state(table, features, state, pose):
+    """(contact set, feature) of a segment, a c-space vertex named by all contacts that hold there.
+
+    Several candidate sets define the same c-space vertex (a peg seated in a corner is
+    {ee, ee}, and also {ee, ve} of one end vertex on the floor); the reduced contact set
+    of formats.md is the set of every contact holding at that configuration.
+    """
+    feat = features.get(state)
+    if feat.dimension != 0:
+        return state, feat
+    q = feat.project(np.asarray(pose, dtype=float)[None])
+    exact = frozenset(true_contacts(table, q, eps=VERTEX_CONTACT_EPS)[0])
+    if exact != state and state <= _implied(table, exact):
+        try:
+            full = features.get(exact)
+        except InfeasibleContactSet:
+            return state, feat
+        if full.dimension == 0 and np.allclose(full.project(q), q, atol=1e-9):
+            return exact, full
+    return state, feat
+
+
+def _implied(table, contacts):
+    """A reduced contact set together with the contacts its ee and vv contacts imply."""
+    out = set(contacts)
+    for c in contacts:
+        if c.kind == "ee":
+            mv, fv = table.moving_edge_vertices(c.moving), table.fixed_edge_vertices(c.fixed)
+            out |= {Contact("ve", v, c.fixed) for v in mv} | {Contact("ev", c.moving, v) for v in fv}
+        elif c.kind == "vv":
+            out |= {Contact("ve", c.moving, e) for e in table.fixed_vertex_edges(c.fixed)}
+            out |= {Contact("ev", e, c.fixed) for e in table.moving_vertex_edges(c.moving)}
+    return frozenset(out)
+
+
+def _place_transitions(table, segments, t, poses, outlier, params):
+    """Compute each segment's start/end: the intersection with its neighbours' features.
+
+    The intersection's free parameters come from the neighbouring frames of both segments;
+    we hand intersect.transition_point each segment's own smooth fit at those frames (an
+    unpinned curve on its feature) rather than the raw observations, whose noise would
+    otherwise go straight into the path's pinned end points.
+    """
+    smooth = []
+    for s in segments:
+        idx = np.array([i for i in range(s.first, s.last + 1) if not outlier[i]] or [s.first])
+        curve = fit_on_feature(s.feature, t[idx], poses[idx], t[s.first], t[s.last])
+        smooth.append(curve(t[s.first : s.last + 1])[0])
     for k in range(len(segments) - 1):
         a, b = segments[k], segments[k + 1]
-        ia = [i for i in range(a.first, a.last + 1) if not outlier[i]][-NEIGHBOURS:] or [a.last]
-        ib = [i for i in range(b.first, b.last + 1) if not outlier[i]][:NEIGHBOURS] or [b.first]
-        q, info = transition_point(table, a.feature, b.feature, poses[ia], poses[ib])
+        tau, qa, qb = _meeting(t, smooth[k], a, smooth[k + 1], b, table.m_radius)
+        q, info = transition_point(table, a.feature, b.feature, qa[None], qb[None],
+                                   t_a=[tau], t_b=[tau], fit="mean")
         q = _unwrap_like(np.asarray(q, dtype=float).reshape(3), poses[a.last])
-        tau = 0.5 * (t[a.last] + t[b.first])
         a.end, b.start = q, q.copy()
         a.t_end, b.t_start = tau, tau
-        a.transition_info = info
+        a.transition_info = dict(info, t=tau)
+
+
+def _meeting(t, qa_s, a, qb_s, b, rho, steps=41):
+    """When and where two segments' smooth fits meet: each extended linearly past its end
+    frame, the time in between at which the two are closest, and both points then.
+
+    A transition rarely falls midway between two frames; placing it at the meeting time
+    keeps the pinned path from being dragged by up to half a frame of motion.
+    """
+    ta0, ta1 = (t[a.last - 1], t[a.last]) if a.last > a.first else (t[a.last] - 1.0, t[a.last])
+    tb0, tb1 = (t[b.first], t[b.first + 1]) if b.last > b.first else (t[b.first], t[b.first] + 1.0)
+    va = (qa_s[-1] - qa_s[-2]) / (ta1 - ta0) if a.last > a.first else np.zeros(3)
+    vb = (qb_s[1] - qb_s[0]) / (tb1 - tb0) if b.last > b.first else np.zeros(3)
+    taus = np.linspace(t[a.last], t[b.first], steps)
+    pa = qa_s[-1][None] + va[None] * (taus - t[a.last])[:, None]
+    pb = qb_s[0][None] + vb[None] * (taus - t[b.first])[:, None]
+    d = pa - pb
+    j = int(np.argmin(d[:, 0] ** 2 + d[:, 1] ** 2 + (rho * d[:, 2]) ** 2))
+    return float(taus[j]), pa[j], pb[j]
 
 
 def _unwrap_like(q, ref):
@@ -181,7 +275,7 @@ def _fit_segments(table, segments, t, poses, outlier, params):
         idx = np.array([i for i in range(s.first, s.last + 1) if not outlier[i]] or [s.first])
         times = np.concatenate([[s.t_start], t[s.first : s.last + 1], [s.t_end]])
         dense = np.unique(np.concatenate([times, 0.5 * (times[:-1] + times[1:])]))
-        curve = fit_on_feature(s.feature, t[idx], poses[idx], s.t_start, s.t_end, s.start, s.end, smooth=params.smooth)
+        curve = fit_on_feature(s.feature, t[idx], poses[idx], s.t_start, s.t_end, s.start, s.end)
         obs_q = _unwrap_like(curve(t[s.first : s.last + 1])[0], poses[s.first : s.last + 1])
         ref = np.interp(dense, t[idx], poses[idx, 2])
         path_q = _unwrap_like(curve(dense)[0], np.stack([ref, ref, ref], axis=1))
@@ -223,10 +317,10 @@ class IncrementalModeler:
     """Segmentation while a demonstration runs; ``finish()`` equals ``build_model`` exactly.
 
     Each new frame is detected; its candidate sets are shared with the ``window`` frames
-    before it (as offline), and the last frames, whose smoothed poses and candidate lists
-    just changed, are rescored. Once a frame is ``max(window, smooth_half)`` frames old its
-    costs are final and equal to the offline ones, so the provisional Viterbi path over
-    the frames so far converges to the offline segmentation.
+    before it (as offline), whose candidate lists just grew, and those are rescored. Once
+    a frame is ``window`` frames old its costs are final and equal to the offline ones, so
+    the provisional Viterbi path converges to the offline one (before the boundary
+    refinement, which needs the frames on both sides of a boundary).
     """
 
     def __init__(self, scene, params=None):
@@ -253,7 +347,7 @@ class IncrementalModeler:
         self.poses.append(pose)
         pairs = detect_pairs(self.table, pose[None], self.scene.tolerances)[0]
         self.detected.append(reduce_contacts(pairs, self.table))
-        w, half = self.params.window, self.params.smooth_half
+        w = self.params.window
         sets = candidate_sets(pairs, self.table, self.params.selection.max_contacts)
         self.frame_sets.append({FREE})
         for j in range(max(0, i - w), i):
@@ -261,18 +355,11 @@ class IncrementalModeler:
         self._own_sets = getattr(self, "_own_sets", []) + [sets]
         for j in range(max(0, i - w), i + 1):
             self.frame_sets[j] |= sets
-        tt, qq = np.asarray(self.t), np.asarray(self.poses)
-        sel_params = self.params.selection
-        if half:
-            lo = max(0, i - 2 * half)
-            sel = local_quadratic(tt[lo:], qq[lo:], half)
-            sel_params = dataclasses.replace(sel_params, sigma=sel_params.sigma * math.sqrt(VARIANCE_FACTOR[half]))
-        else:
-            lo, sel = 0, qq
-        for j in range(max(0, i - max(w, half)), i + 1):
+        qq = np.asarray(self.poses)
+        for j in range(max(0, i - w), i + 1):
             row = self.costs.setdefault(j, {})
             for cs in self.frame_sets[j]:
-                keep, cost, _ = score_set(self.table, self.features, cs, sel[j - lo][None], sel_params)
+                keep, cost, _ = score_set(self.table, self.features, cs, qq[j][None], self.params.selection)
                 if cs not in self.states and keep[0]:
                     self.states.append(cs)
                 if cs in self.states:
@@ -288,9 +375,10 @@ class IncrementalModeler:
         runs, start = [], 0
         for k in range(1, i + 2):
             if k == i + 1 or labels[k] != labels[start]:
-                runs.append((self.states[labels[start]], start, k - 1))
+                state = _named_state(self.table, self.features, self.states[labels[start]], qq[start])[0]
+                runs.append((state, start, k - 1))
                 start = k
-        return FrameUpdate(i, self.detected[i], self.states[labels[i]], runs)
+        return FrameUpdate(i, self.detected[i], runs[-1][0], runs)
 
     def finish(self):
         """The full model of everything added so far (identical to build_model)."""

@@ -18,7 +18,7 @@ import numpy as np
 
 @dataclass(frozen=True)
 class SegmentParams:
-    switch_cost: float = 16.0  # sigma^2 units: a change must be worth ~4 sigma
+    switch_cost: float = 10.0  # sigma^2 units: a change must be worth ~3 sigma
     outlier_cost: float = 50.0  # truncation of the per-frame cost (~7 sigma)
 
 

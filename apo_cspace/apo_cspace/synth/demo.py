@@ -60,6 +60,21 @@ def min_jerk(tau):
     return tau**3 * (10.0 - 15.0 * tau + 6.0 * tau**2)
 
 
+def leg_time_scaling(tau, k, n_legs):
+    """Progress s(tau) through leg k of n_legs: a person starts from rest, keeps moving through
+    each contact change (no stop at every transition, which would make the last and first
+    frames of each leg indistinguishable) and comes to rest at the end."""
+    tau = np.clip(tau, 0.0, 1.0)
+    if n_legs == 1:
+        return min_jerk(tau)
+    if k == 0:
+        return tau**2 * (2.0 - tau)  # ease in: s'(0) = 0, s'(1) = 1
+    if k == n_legs - 1:
+        u = 1.0 - tau
+        return 1.0 - u**2 * (2.0 - u)  # ease out: s'(0) = 1, s'(1) = 0
+    return tau
+
+
 def sample_times(total, rate=None, frames=None):
     """Frame times over [0, total]: ``frames`` evenly spaced (ends included) or every 1/rate s."""
     if rate is not None and frames is not None:
@@ -106,7 +121,7 @@ def generate(
     for k, p in enumerate(paths):
         sel = leg_of == k
         if np.any(sel):
-            lam = p.lam_end * min_jerk((t[sel] - starts[k]) / p.leg.duration)
+            lam = p.lam_end * leg_time_scaling((t[sel] - starts[k]) / p.leg.duration, k, len(paths))
             poses[sel] = p.pose(lam)
     # a frame belongs to the leg that starts at or before it; one exactly at a transition (a
     # c-space vertex/edge where legs meet) gets the later leg's set and is flagged
