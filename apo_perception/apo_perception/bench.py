@@ -26,9 +26,13 @@ def register(parser):
 
 
 def contact_agreement(scene, results, bag):
-    """(frames whose detected contact set equals the true one, frames compared)."""
+    """(frames whose contact set from the tracked pose equals that from the true pose, frames).
+
+    Both through the same detector (``detect_contacts`` with the scene's tolerances), so
+    the figure measures what the tracker's error does to the contact states.
+    """
     try:
-        from apo_contacts.detect import detect_contacts, true_contacts
+        from apo_contacts.detect import detect_contacts
         from apo_contacts.features import FeatureTable
     except ImportError:
         return None
@@ -40,7 +44,7 @@ def contact_agreement(scene, results, bag):
     truth = planar_truth(bag, scene.moving.name, [r.t for r in trusted])
     ok = np.all(np.isfinite(truth), axis=1)
     a = detect_contacts(table, est[ok], scene.tolerances)
-    b = true_contacts(table, truth[ok])
+    b = detect_contacts(table, truth[ok], scene.tolerances)
     return sum(x == y for x, y in zip(a, b, strict=True)), int(ok.sum())
 
 
@@ -75,12 +79,14 @@ def run(args):
             print(f"  theta error    median {s['theta_median_deg']:.3f} deg p95 {s['theta_p95_deg']:.3f} deg")
         agree = contact_agreement(scene, results, bag)
         if agree:
-            print(f"  contact sets equal to the truth: {agree[0]}/{agree[1]} frames")
+            print(f"  contact sets (detected) equal to those of the true poses: {agree[0]}/{agree[1]} frames")
         split = "  ".join(f"{k} {v:.1f}" for k, v in st.items() if k != "total")
         tracked = [sum(r.stage_ms.values()) for r in results if r.stage_ms.get("global", 0.0) < 1.0]
         fps = 1000.0 / np.median(tracked) if tracked else float("nan")
         print(f"  {fps:.1f} frames/s while tracking (median {np.median(tracked):.1f} ms); all frames median {st['total']:.1f} ms")
         print(f"  stage ms: {split}")
+        cpu = np.median([r.cpu_ms for r in results])
+        print(f"  CPU per frame median {cpu:.1f} ms ({1000.0 / cpu:.1f} frames/s of CPU; the wall time includes other load)")
         if bag.damage:
             print(f"  damage: {bag.damage}")
     return 0

@@ -1,6 +1,7 @@
 """``apo track``: a stereo bag -> the moving part's observation CSV (formats.md) + quality."""
 
 import os
+import sys
 import tempfile
 
 from apo_contacts.errors import InputError
@@ -46,6 +47,10 @@ def write_atomic(path, text):
 
 
 def run(args):
+    import warnings
+
+    warnings.simplefilter("always")
+    warnings.showwarning = lambda msg, *a, **k: print(f"apo track: warning: {msg}", file=sys.stderr)
     scene = load_scene(args.scene)
     config = TrackerConfig(stereo_method=args.stereo)
 

@@ -6,6 +6,8 @@ initial pose is rough (a prior, never a later frame's truth); without one the fi
 frame is registered globally.
 """
 
+import warnings
+
 import numpy as np
 
 from apo_contacts.errors import InputError
@@ -13,6 +15,17 @@ from apo_contacts.scene import scene_from_json
 from apo_perception.bagio import StereoBag
 from apo_perception.stereo import rectify, rectify_maps
 from apo_perception.tracker import Tracker, TrackerConfig
+
+
+def scene_mismatch(scene, bag_scene_json):
+    """Name of the first geometry field where the bag's recorded scene differs, or None."""
+    if not bag_scene_json:
+        return None
+    mine = scene.to_json()
+    for key in ("moving", "fixed", "thickness"):
+        if key in bag_scene_json and bag_scene_json[key] != mine.get(key):
+            return key
+    return None
 
 
 def _merge_scene(scene, bag_scene_json):
@@ -37,6 +50,9 @@ def track_bag(bag_path, scene, config=None, on_frame=None):
         if tracker is None:
             if bag.scene_json and bag.scene_json.get("name") not in (None, scene.name):
                 raise InputError(bag_path, "scene", f"bag records scene {bag.scene_json.get('name')!r}, not {scene.name!r}")
+            bad = scene_mismatch(scene, bag.scene_json)
+            if bad:
+                warnings.warn(f"{bag_path}: the bag was recorded with a different scene {bad!r} than the one given", stacklevel=2)
             scene = _merge_scene(scene, bag.scene_json)
             init = scene.extra.get("initial_pose")
             if init is not None and (len(init) != 3 or not np.all(np.isfinite(init))):

@@ -57,6 +57,7 @@ class TrackerConfig:
     max_height_m: float = 0.002
     max_step_m: float = 0.03  # larger jumps between trusted frames are not believed by ICP
     global_attempts: int = 3
+    fixture_every: int = 4  # frames between fixture (camera pose) updates; the fixture is static
     jump_px: float = 3.0  # disparity jumps: pixels next to them are dropped
     planar_refine: bool = True
     max_refine_shift_m: float = 0.002
@@ -88,6 +89,7 @@ class FrameResult:
     T_cam_part: dict = field(default_factory=dict)  # part name -> (4, 4)
     quality: dict = field(default_factory=dict)  # part name -> Quality
     stage_ms: dict = field(default_factory=dict)
+    cpu_ms: float = 0.0  # process CPU time of the step (all threads)
 
     @property
     def trusted(self):
@@ -179,6 +181,7 @@ class Tracker:
         self.lost = initial_pose is None
         self.rng = np.random.default_rng(config.seed)
         self._fixture_vis = None
+        self._frame, self._fixed_quality = -1, {}
         self._top_idx = np.nonzero(self.moving.normals[:, 2] > 0.5)[0]
 
     # ---- helpers -------------------------------------------------------------------
@@ -273,16 +276,24 @@ class Tracker:
         c = self.config
         res = FrameResult(float(t), self.moving.prism.name)
         pred = None if self.lost else self._predict()
+        cpu0 = time.process_time()
         t0 = time.perf_counter()
-        boxes = [self.work_box] if pred is None else [self._fixed_box(), self._moving_box(pred, c.moving_margin_m)]
+        self._frame += 1
+        fixture_now = pred is not None and (self._fixture_vis is None or self._frame % c.fixture_every == 0)
+        if pred is None:
+            boxes = [self.work_box]
+        elif fixture_now:
+            boxes = [self._fixed_box(), self._moving_box(pred, c.moving_margin_m)]
+        else:  # the fixture is static: between its updates only the moving part's window is matched
+            boxes = [self._moving_box(pred, c.moving_margin_m)]
         disp = self._matcher(boxes).compute(left, right, *self._window(boxes))
         self._disp, self._disp_near = disp, None
         t1 = time.perf_counter()
         cam_all, _ = backproject(self.rig, drop_discontinuities(disp, c.jump_px))
         t2 = time.perf_counter()
-        if pred is None and self._fixture_vis is not None:
-            self._keep_fixed(res)  # the lost part's points may lie on the fixture: keep the (static) camera pose
-        for _ in range(0 if pred is None and self._fixture_vis is not None else 2 if self._fixture_vis is None else 1):
+        if not fixture_now and self._fixture_vis is not None:
+            self._keep_fixed(res, lost=pred is None)
+        for _ in range(0 if not fixture_now and self._fixture_vis is not None else 2 if self._fixture_vis is None else 1):
             self._track_fixed(self._fixed_crops(cam_all, pred), res, first=self._fixture_vis is None)
         t3 = time.perf_counter()
         world = transform_points(self.T_world_cam, cam_all)
@@ -323,6 +334,7 @@ class Tracker:
         else:
             res.quality[name] = Quality(0.0, float("nan"), 0, False, "none")
             self.lost, self.prev = True, None
+        res.cpu_ms = 1e3 * (time.process_time() - cpu0)
         res.stage_ms = {
             "disparity": 1e3 * (t1 - t0), "cloud": 1e3 * (t2 - t1), "icp": 1e3 * ((t3 - t2) + (t4 - t3)),
             "global": 1e3 * (t5 - t4),
@@ -391,14 +403,20 @@ class Tracker:
             start += n
             fitness = len(d) / n if n else 0.0
             rmse = float(np.sqrt(np.mean(d**2))) if len(d) else float("nan")
-            res.quality[name] = Quality(fitness, rmse, n, ok and n > 0)
+            res.quality[name] = self._fixed_quality[name] = Quality(fitness, rmse, n, ok and n > 0)
 
-    def _keep_fixed(self, res):
-        """Fixed parts at the last camera estimate, marked untrusted for this frame."""
+    def _keep_fixed(self, res, lost):
+        """Fixed parts at the last camera estimate: "held" between updates, untrusted while the
+        moving part is lost (its points may lie on the fixture, so the fixture is not refitted)."""
         T_cam_world = np.linalg.inv(self.T_world_cam)
         for m in self.fixed:
-            res.T_cam_part[m.prism.name] = T_cam_world
-            res.quality[m.prism.name] = Quality(0.0, float("nan"), 0, False, "none")
+            name = m.prism.name
+            res.T_cam_part[name] = T_cam_world
+            last = self._fixed_quality.get(name)
+            if lost or last is None:
+                res.quality[name] = Quality(0.0, float("nan"), 0, False, "none")
+            else:
+                res.quality[name] = Quality(last.fitness, last.rmse, last.points, last.trusted, "held")
 
     def _local_search(self, free, pred):
         """ICP from starts around the prediction (fast motion, a rough first pose): best gated fit."""
