@@ -15,16 +15,21 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from apo_contacts.collision import penetration_depth
-from apo_contacts.contacts import Contact, format_contact_set
+from apo_contacts.contacts import Contact, format_contact_set, reduce_contacts
 from apo_contacts.detect import detect_pairs, true_contacts
 from apo_contacts.features import FeatureTable
+from apo_contacts.scene import Tolerances
 from apo_cspace.boundary import drop_transit_runs, refine_boundaries
 from apo_cspace.features import FeatureCache, InfeasibleContactSet
 from apo_cspace.intersect import transition_point
+from apo_cspace.nearest import nearest
+from apo_cspace.numeric import config_distance
 from apo_cspace.pathfit import fit_on_feature
 from apo_cspace.segment import SegmentParams, segment
 from apo_cspace.select import FREE, SelectionParams, score_candidates
 
+PENETRATION_TOL = 1e-9  # m: a path sample deeper than this is pushed out onto the surface
+PUSH_BAND = 5e-4  # m: pairs this close are candidates for the contact a penetrating sample makes
 VERTEX_CONTACT_EPS = 1e-7  # m: contacts that hold exactly at a c-space vertex
 PATH_SAMPLES_PER_INTERVAL = 2
 
@@ -148,7 +153,7 @@ def build_model(scene, t, poses, params=None, progress=None):
     timing["segment_s"] = time.perf_counter() - clock - sum(timing.values())
     _place_transitions(table, segments, t, poses, seg.outlier, params)
     timing["intersect_s"] = time.perf_counter() - clock - sum(timing.values())
-    corrected, path = _fit_segments(table, segments, t, poses, seg.outlier, params)
+    corrected, path = _fit_segments(table, features, segments, t, poses, seg.outlier, params)
     timing["fit_s"] = time.perf_counter() - clock - sum(timing.values())
     report("path", n, n)
     labels = np.empty(n, dtype=int)
@@ -267,7 +272,7 @@ def _unwrap_like(q, ref):
     return q
 
 
-def _fit_segments(table, segments, t, poses, outlier, params):
+def _fit_segments(table, features, segments, t, poses, outlier, params):
     """Corrected observations and the dense path: a pinned smooth curve on each segment's feature."""
     corrected = np.empty_like(poses)
     path_parts = []
@@ -287,10 +292,44 @@ def _fit_segments(table, segments, t, poses, outlier, params):
             path_q[-1] = s.end
         else:
             s.end = path_q[-1].copy()
+        obs_q = _push_out(table, features, s.state, obs_q)
+        path_q = _push_out(table, features, s.state, path_q)
         corrected[s.first : s.last + 1] = obs_q
         rows = np.column_stack([dense, path_q])
         path_parts.append(rows if k == 0 else rows[1:])
     return corrected, np.concatenate(path_parts)
+
+
+def _push_out(table, features, state, q, tol=PENETRATION_TOL):
+    """Configurations q (M, 3) of a segment, those that penetrate moved onto the contact they make.
+
+    A fitted curve can overshoot a few micrometres into the surface the next segment
+    touches. Such a sample is replaced by the nearest configuration on the feature of the
+    segment's contacts plus the penetrating pair: it then touches that surface exactly and
+    still lies on its own segment's feature (which contains that intersection).
+    """
+    pen = penetration_depth(table, q)
+    bad = np.flatnonzero(pen > tol)
+    if not len(bad):
+        return q
+    q = q.copy()
+    loose = Tolerances(ve=PUSH_BAND, vv=PUSH_BAND, ee_angle=1e-3, ee_offset=PUSH_BAND)
+    for i, pairs in zip(bad, detect_pairs(table, q[bad], loose), strict=True):
+        best = None
+        for c in pairs:
+            if c in state:
+                continue
+            try:
+                feat = features.get(reduce_contacts(state | {c}, table))
+            except InfeasibleContactSet:
+                continue
+            cand = nearest(feat, q[i : i + 1])
+            d = float(config_distance(cand, q[i : i + 1], table.m_radius)[0])
+            if penetration_depth(table, cand)[0] <= tol and (best is None or d < best[0]):
+                best = (d, cand[0])
+        if best is not None:
+            q[i] = best[1]
+    return q
 
 
 def max_penetration(scene, model):
