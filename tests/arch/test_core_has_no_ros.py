@@ -20,17 +20,31 @@ def _core_files():
                 yield path
 
 
-def _imports(path):
+def _imports(path, top_level_only=False):
+    """Module names a file imports (dotted); top_level_only skips imports inside functions."""
     tree = ast.parse(path.read_text(), filename=str(path))
-    for node in ast.walk(tree):
+    nodes = tree.body if top_level_only else ast.walk(tree)
+    for node in nodes:
         if isinstance(node, ast.Import):
-            yield from (a.name.split(".")[0] for a in node.names)
+            yield from (a.name for a in node.names)
         elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-            yield node.module.split(".")[0]
+            yield node.module
+
+
+def _is_ros(module):
+    """A ROS module, or a module of apo_msgs_py that imports one when it is loaded."""
+    root = module.split(".")[0]
+    if root in ROS_MODULES or root.endswith(ROS_MESSAGE_SUFFIX):
+        return True
+    if root == "apo_msgs_py":
+        file = ROOT / "apo_msgs_py" / (module.replace(".", "/") + ".py")
+        if not file.exists():
+            file = ROOT / "apo_msgs_py" / module.replace(".", "/") / "__init__.py"
+        return not file.exists() or any(_is_ros(m) for m in _imports(file, top_level_only=True))
+    return False
 
 
 @pytest.mark.parametrize("path", list(_core_files()), ids=lambda p: str(p.relative_to(ROOT)))
 def test_core_module_imports_no_ros(path):
-    tool = path.name.startswith(("cli_", "bench"))  # command-line front ends may use the topic registry
-    bad = {m for m in _imports(path) if m in ROS_MODULES or m.endswith(ROS_MESSAGE_SUFFIX) or (m == "apo_msgs_py" and not tool)}
+    bad = {m for m in _imports(path) if _is_ros(m)}
     assert not bad, f"{path.relative_to(ROOT)} imports ROS modules {sorted(bad)}: move that code into a *_node.py wrapper"
