@@ -60,6 +60,8 @@ def make_node():
             else:
                 self.sub_scene = subscribe(self, topics.SCENE, self.on_scene)
             self.timer = self.create_timer(STEP_S, self.on_timer, clock=Clock(clock_type=ClockType.STEADY_TIME))
+            if self.scene is None:
+                self.get_logger().info("waiting for the scene on `scene` (or set -p scene_file:=...)")
 
         def reset(self):
             self.t, self.poses, self.sets = [], [], []

@@ -75,15 +75,17 @@ def run(make_node, args=None):
     ``make_node()`` builds the node; ParameterProblem or an InputError from it exits 2 with one line.
     """
     import rclpy
-    from rclpy.executors import ExternalShutdownException
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
     from apo_contacts.errors import InputError
 
     rclpy.init(args=args if args is not None else sys.argv)
     node = None
     try:
+        executor = SingleThreadedExecutor()  # before the node: a signal then finds it complete
         node = make_node()
-        rclpy.spin(node)
+        executor.add_node(node)
+        executor.spin()
         return 0
     except (ParameterProblem, InputError) as e:
         name = node.get_name() if node else os.path.basename(sys.argv[0] or "node")
@@ -91,6 +93,10 @@ def run(make_node, args=None):
         return 2
     except (KeyboardInterrupt, ExternalShutdownException):
         return 0
+    except Exception:
+        if not rclpy.ok():  # Ctrl-C/SIGTERM while the node was being built: rcl calls fail then
+            return 0
+        raise
     finally:
         if node is not None:
             node.destroy_node()

@@ -1,0 +1,63 @@
+"""Node processes: parameters from --ros-args, clean Ctrl-C/SIGTERM, launch stops all on a death."""
+
+import signal
+import sys
+
+import pytest
+
+from apo_msgs_py import launch
+
+pytestmark = pytest.mark.graph
+
+
+def node(module, *params):
+    return launch.node_argv(module, module.rsplit(".", 1)[1].replace("_node", ""), dict(params))
+
+
+def wait_line(proc, text, limit=200):
+    """Read the process's output up to a line holding ``text``."""
+    lines = []
+    for line in proc.stdout:
+        lines.append(line)
+        if text in line or len(lines) > limit:
+            break
+    return "".join(lines)
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_node_stops_cleanly_and_takes_an_int_for_a_float(started, sig):
+    p = started.start(node("apo_cspace.path_modeler_node", ("end_grace_s", 1), ("quiet_period_s", 0)))
+    wait_line(p, "waiting for the scene")  # its first log line: the node is up
+    p.send_signal(sig)
+    out = p.communicate(timeout=30)[0]
+    assert p.returncode == 0, out
+    assert "Traceback" not in out
+
+
+def test_bad_parameter_is_one_line_and_exit_2(started):
+    p = started.start(node("apo_contacts.contact_detector_node", ("publish_markers", "maybe")))
+    out = p.communicate(timeout=30)[0]
+    assert p.returncode == 2
+    lines = out.strip().splitlines()
+    assert len(lines) == 1 and "publish_markers" in lines[0] and "Traceback" not in out
+
+
+def test_missing_scene_file_is_one_line_and_exit_2(started, tmp_path):
+    p = started.start(node("apo_cspace.path_modeler_node", ("scene_file", str(tmp_path / "none.json"))))
+    out = p.communicate(timeout=30)[0]
+    assert p.returncode == 2 and "none.json" in out and "Traceback" not in out
+
+
+def test_unknown_tracker_mode_is_refused(started):
+    p = started.start(node("apo_perception.tracker_node", ("mode", "dreamed")))
+    out = p.communicate(timeout=30)[0]
+    assert p.returncode == 2 and "mode" in out and "Traceback" not in out
+
+
+def test_launcher_stops_everything_when_one_dies():
+    dying = launch.Proc("dying", [sys.executable, "-c", "import time, sys; time.sleep(3); sys.exit(3)"])
+    procs = [launch.Proc("tracker", node("apo_perception.tracker_node")), dying]
+    launcher = launch.Launcher(procs, echo=False).start()
+    assert launcher.wait() == 1
+    assert launcher.died is dying
+    assert procs[0].popen.returncode == 0 and not any("Traceback" in x for x in procs[0].lines)
