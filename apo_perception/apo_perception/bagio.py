@@ -2,8 +2,9 @@
 
 Written topics (names from DESIGN.md / apo_msgs_py.topics): ``stereo/{left,right}/image_raw``
 (sensor_msgs/Image mono8), ``stereo/{left,right}/camera_info``, ``ground_truth/<part>/pose``,
-``/clock``, ``scene`` (std_msgs/String) and ``/tf_static`` (the *prior* extrinsic
-world -> stereo_left_optical_frame, and left -> right). MCAP chunks are zstd-compressed.
+``/clock``, ``scene`` (std_msgs/String) and ``stereo/left/extrinsic_prior``
+(geometry_msgs/TransformStamped, the *prior* world -> stereo_left_optical_frame; read
+from ``/tf_static`` too when a bag has that instead). MCAP chunks are zstd-compressed.
 Reading uses ``apo_msgs_py.bag.BagReader`` (mcap stream reader: frames before damage are
 still delivered) and rosbags' CDR decoder.
 """
@@ -23,10 +24,12 @@ from apo_perception.camera import camera_info_fields, rig_from_camera_info
 LEFT_IMAGE, RIGHT_IMAGE = "stereo/left/image_raw", "stereo/right/image_raw"
 LEFT_INFO, RIGHT_INFO = "stereo/left/camera_info", "stereo/right/camera_info"
 SCENE, CLOCK, TF_STATIC = "scene", "/clock", "/tf_static"
+EXTRINSIC = "stereo/left/extrinsic_prior"  # TransformStamped world -> left optical frame (latched)
 WORLD, LEFT_FRAME, RIGHT_FRAME = "world", "stereo_left_optical_frame", "stereo_right_optical_frame"
 IMAGE, INFO = "sensor_msgs/msg/Image", "sensor_msgs/msg/CameraInfo"
 POSE, STRING = "geometry_msgs/msg/PoseStamped", "std_msgs/msg/String"
 CLOCK_T, TF_T = "rosgraph_msgs/msg/Clock", "tf2_msgs/msg/TFMessage"
+TRANSFORM = "geometry_msgs/msg/TransformStamped"
 
 _TS = None
 
@@ -130,23 +133,30 @@ def pose_msg(t, T4, frame=WORLD):
     return typestore().types[POSE](header=_header(t, frame), pose=_pose(T4))
 
 
+def matrix_from_transform(tr):
+    r, v = tr.rotation, tr.translation
+    return matrix_from_quat((r.x, r.y, r.z, r.w), (v.x, v.y, v.z))
+
+
 def matrix_from_pose(p):
     o, q = p.position, p.orientation
     return matrix_from_quat((q.x, q.y, q.z, q.w), (o.x, o.y, o.z))
 
 
+def transform_msg(t, parent, child, T4):
+    """geometry_msgs/TransformStamped of T_parent_child (4, 4)."""
+    Ty = typestore().types
+    q = quat_from_matrix(T4[:3, :3])
+    tr = Ty["geometry_msgs/msg/Transform"](
+        translation=Ty["geometry_msgs/msg/Vector3"](x=float(T4[0, 3]), y=float(T4[1, 3]), z=float(T4[2, 3])),
+        rotation=Ty["geometry_msgs/msg/Quaternion"](x=q[0], y=q[1], z=q[2], w=q[3]),
+    )
+    return Ty[TRANSFORM](header=_header(t, parent), child_frame_id=child, transform=tr)
+
+
 def tf_msg(t, transforms):
     """TFMessage of (parent, child, T_parent_child) triples."""
-    Ty = typestore().types
-    out = []
-    for parent, child, T4 in transforms:
-        q = quat_from_matrix(T4[:3, :3])
-        tr = Ty["geometry_msgs/msg/Transform"](
-            translation=Ty["geometry_msgs/msg/Vector3"](x=float(T4[0, 3]), y=float(T4[1, 3]), z=float(T4[2, 3])),
-            rotation=Ty["geometry_msgs/msg/Quaternion"](x=q[0], y=q[1], z=q[2], w=q[3]),
-        )
-        out.append(Ty["geometry_msgs/msg/TransformStamped"](header=_header(t, parent), child_frame_id=child, transform=tr))
-    return Ty[TF_T](transforms=out)
+    return typestore().types[TF_T](transforms=[transform_msg(t, *x) for x in transforms])
 
 
 # ---- writing ---------------------------------------------------------------------------------
@@ -167,7 +177,7 @@ def _qos(kind):
 
 
 _KIND = {LEFT_IMAGE: "sensor", RIGHT_IMAGE: "sensor", LEFT_INFO: "sensor", RIGHT_INFO: "sensor", SCENE: "latched",
-         TF_STATIC: "latched", CLOCK: "sensor"}
+         TF_STATIC: "latched", EXTRINSIC: "latched", CLOCK: "sensor"}
 
 
 class StereoBagWriter:
@@ -269,11 +279,11 @@ class StereoBag:
                     self.scene_json = json.loads(ts.deserialize_cdr(raw, type_name).data)
                 except json.JSONDecodeError as e:
                     raise InputError(self.path, "scene", f"scene topic is not JSON ({e.msg})") from None
-            elif topic == TF_STATIC:
-                for tr in ts.deserialize_cdr(raw, type_name).transforms:
-                    if tr.header.frame_id == WORLD and tr.child_frame_id == LEFT_FRAME:
-                        r, v = tr.transform.rotation, tr.transform.translation
-                        self._T_world_left = matrix_from_quat((r.x, r.y, r.z, r.w), (v.x, v.y, v.z))
+            elif topic in (TF_STATIC, EXTRINSIC):
+                msg = ts.deserialize_cdr(raw, type_name)
+                for tr in msg.transforms if topic == TF_STATIC else [msg]:
+                    if tr.header.frame_id.lstrip("/") == WORLD and tr.child_frame_id == LEFT_FRAME:
+                        self._T_world_left = matrix_from_transform(tr.transform)
             elif topic.startswith("ground_truth/") and topic.endswith("/pose"):
                 msg = ts.deserialize_cdr(raw, type_name)
                 part = topic.split("/")[1]
@@ -292,6 +302,6 @@ class StereoBag:
         if LEFT_INFO not in self._infos or RIGHT_INFO not in self._infos:
             raise InputError(self.path, None, f"images before {LEFT_INFO} and {RIGHT_INFO} (no calibration)")
         if self._T_world_left is None:
-            raise InputError(self.path, None, f"no {TF_STATIC} {WORLD} -> {LEFT_FRAME} (extrinsic prior) before the images")
+            raise InputError(self.path, None, f"no {EXTRINSIC} (or {TF_STATIC}) {WORLD} -> {LEFT_FRAME} (extrinsic prior) before the images")
         self.rig = rig_from_camera_info(self._infos[LEFT_INFO], self._infos[RIGHT_INFO], self._T_world_left)
         self.left_info, self.right_info = self._infos[LEFT_INFO], self._infos[RIGHT_INFO]

@@ -48,6 +48,27 @@ def contact_agreement(scene, results, bag):
     return sum(x == y for x, y in zip(a, b, strict=True)), int(ok.sum())
 
 
+def engine_check(scene, results, bag):
+    """The engine (apo_cspace.model) on the tracked poses: (contact accuracy, sequence equal, sequences).
+
+    Truth: the exact contact sets of the bag's true poses at the tracked frames.
+    """
+    from types import SimpleNamespace
+
+    from apo_contacts.detect import true_contacts
+    from apo_contacts.features import FeatureTable
+    from apo_cspace.evaluate import score_model
+    from apo_cspace.model import build_model
+
+    trusted = [r for r in results if r.trusted]
+    truth = planar_truth(bag, scene.moving.name, [r.t for r in trusted])
+    est = np.array([r.planar for r in trusted])
+    t = np.array([r.t for r in trusted])
+    model = build_model(scene, t, est)
+    demo = SimpleNamespace(t=t, true_poses=truth, observed=est, true_contacts=true_contacts(FeatureTable(scene), truth))
+    return score_model(scene, demo, model)
+
+
 def _scene_of(bag_path):
     from apo_perception.bagio import StereoBag
 
@@ -80,6 +101,13 @@ def run(args):
         agree = contact_agreement(scene, results, bag)
         if agree:
             print(f"  contact sets (detected) equal to those of the true poses: {agree[0]}/{agree[1]} frames")
+        try:
+            sc = engine_check(scene, results, bag)
+            print(f"  engine on the tracked poses: contact accuracy {sc.contact_accuracy:.2f}, "
+                  f"segment sequence {'equals' if sc.sequence_ok else 'differs from'} the truth "
+                  f"({len(sc.model_sequence)} vs {len(sc.true_sequence)} segments)")
+        except Exception as e:  # noqa: BLE001 - the engine is another package's; report, do not stop the bench
+            print(f"  engine on the tracked poses: failed ({type(e).__name__}: {e})")
         split = "  ".join(f"{k} {v:.1f}" for k, v in st.items() if k != "total")
         tracked = [sum(r.stage_ms.values()) for r in results if r.stage_ms.get("global", 0.0) < 1.0]
         fps = 1000.0 / np.median(tracked) if tracked else float("nan")

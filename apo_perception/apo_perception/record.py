@@ -1,6 +1,6 @@
 """Demonstration recorder: a generated demonstration -> rendered stereo bag.
 
-The rig's true pose renders the images; the bag's ``/tf_static`` carries a *prior*
+The rig's true pose renders the images; the bag's ``stereo/left/extrinsic_prior`` carries a *prior*
 extrinsic (the true one disturbed by ``PRIOR_ERROR``), as a rough hand-eye calibration
 would, and the tracker refines it from the fixed parts. The scene JSON on ``scene``
 gets ``initial_pose``: the first true pose disturbed by up to ``INITIAL_ERROR`` (the
@@ -60,10 +60,7 @@ def record(scene, t, poses, out, rig, seed=0, hand=True, description="", progres
     try:
         t0 = float(t[0])
         writer.write(bagio.SCENE, bagio.STRING, t0, T[bagio.STRING](data=_json(scene_json)))
-        shift = np.eye(4)
-        shift[0, 3] = rig.baseline
-        tf = bagio.tf_msg(t0, [(bagio.WORLD, bagio.LEFT_FRAME, prior), (bagio.LEFT_FRAME, bagio.RIGHT_FRAME, shift)])
-        writer.write(bagio.TF_STATIC, bagio.TF_T, t0, tf)
+        writer.write(bagio.EXTRINSIC, bagio.TRANSFORM, t0, bagio.transform_msg(t0, bagio.WORLD, bagio.LEFT_FRAME, prior))
         for k, (ti, q) in enumerate(zip(t, poses, strict=True)):
             ti = float(ti)
             hp = hand_pose(scene, q) if hand and (k // (HAND_PERIOD // 2)) % 2 == 1 else None

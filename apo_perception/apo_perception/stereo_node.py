@@ -23,8 +23,8 @@ class StereoMode:
     """Subscriptions, pairing of left/right by stamp, and publishing for one tracker node."""
 
     def __init__(self, node, scene_file, method):
+        from geometry_msgs.msg import TransformStamped
         from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-        from tf2_msgs.msg import TFMessage
 
         from apo_msgs_py import topics
         from apo_msgs_py.node_util import ParameterProblem, publisher, subscribe
@@ -45,7 +45,7 @@ class StereoMode:
             subscribe(node, topics.STEREO_RIGHT_INFO, lambda m: self.infos.setdefault("right", m)),
             subscribe(node, topics.STEREO_LEFT_IMAGE, lambda m: self.on_image("left", m)),
             subscribe(node, topics.STEREO_RIGHT_IMAGE, lambda m: self.on_image("right", m)),
-            node.create_subscription(TFMessage, "/tf_static", self.on_tf, latched),
+            node.create_subscription(TransformStamped, "stereo/left/extrinsic_prior", self.on_tf, latched),
         ]
         self.quality_pub = publisher(node, topics.TRACKER_QUALITY)
         self.pose_pub = None
@@ -64,10 +64,9 @@ class StereoMode:
     def on_tf(self, msg):
         from apo_perception.bagio import LEFT_FRAME, WORLD, matrix_from_quat
 
-        for tr in msg.transforms:
-            if tr.header.frame_id.lstrip("/") == WORLD and tr.child_frame_id == LEFT_FRAME:
-                r, v = tr.transform.rotation, tr.transform.translation
-                self.T_world_left = matrix_from_quat((r.x, r.y, r.z, r.w), (v.x, v.y, v.z))
+        if msg.header.frame_id.lstrip("/") == WORLD and msg.child_frame_id == LEFT_FRAME:
+            r, v = msg.transform.rotation, msg.transform.translation
+            self.T_world_left = matrix_from_quat((r.x, r.y, r.z, r.w), (v.x, v.y, v.z))
 
     def on_image(self, side, msg):
         stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
@@ -79,7 +78,9 @@ class StereoMode:
         for old in [k for k in self.pending if k < stamp]:
             del self.pending[old]
         if not self._ready():
-            self.node.get_logger().warn("stereo pair before scene, camera_info and /tf_static: skipped", throttle_duration_sec=5.0)
+            missing = [n for n, ok in (("scene", self.scene is not None), ("camera_info", len(self.infos) == 2),
+                                       ("stereo/left/extrinsic_prior", self.T_world_left is not None)) if not ok]
+            self.node.get_logger().warn(f"stereo pair skipped: no {', '.join(missing)} yet", throttle_duration_sec=5.0)
             return
         res = self.tracker.step(stamp, _image(slot["left"]), _image(slot["right"]))
         self._publish(res, slot["left"].header.stamp)

@@ -7,7 +7,8 @@ Modes (parameter ``mode``):
   replayed as they were recorded: no tracking happens in this mode.
 
 - ``stereo``: tracks the parts in ``stereo/{left,right}/image_raw`` (+ camera_info, the
-  ``scene`` topic or parameter ``scene_file``, the extrinsic prior on ``/tf_static``) with
+  ``scene`` topic or parameter ``scene_file``, the extrinsic prior on
+  ``stereo/left/extrinsic_prior``) with
   ``apo_perception.tracker``; publishes trusted poses of the moving part on
   ``tracker/<part>/pose`` and every frame's quality on ``tracker/quality``.
 """

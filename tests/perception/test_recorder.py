@@ -37,7 +37,7 @@ def test_bag_topics_and_rosbags_read_back(short_bag):
         info = next(reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages() if c.topic == bagio.RIGHT_INFO)
     assert topics[bagio.LEFT_IMAGE] == "sensor_msgs/msg/Image"
     assert topics[bagio.SCENE] == "std_msgs/msg/String"
-    assert topics[bagio.TF_STATIC] == "tf2_msgs/msg/TFMessage"
+    assert topics[bagio.EXTRINSIC] == "geometry_msgs/msg/TransformStamped"
     assert counts[bagio.LEFT_IMAGE] == counts[bagio.RIGHT_IMAGE] == len(poses)
     assert counts[bagio.gt_topic(scene.moving.name)] == len(poses)
     assert counts[bagio.CLOCK] == len(poses)
