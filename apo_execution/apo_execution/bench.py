@@ -5,7 +5,7 @@ Every run executes the same demonstration three ways on the same executor: (a) t
 observed poses, (b) the observations smoothed by a Savitzky-Golay filter, (c) the model of
 apo_cspace.model.build_model: position mode (samples in contact commanded 0.02 mm off the
 modeled surfaces), the same without that standoff ("model-exact"), and the hybrid
-force-reference mode. Success
+force-reference mode (same standoff; its normal force closes it where a contact is there). Success
 is judged against the demonstration's true final pose with the stated tolerances. The raw
 and smoothed paths penetrate the parts, so validation would refuse most of them: they are
 run with the penetration check off (reported as "would be refused"); the model is run

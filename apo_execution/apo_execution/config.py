@@ -90,7 +90,7 @@ class ExecConfig:
     tol: Tolerances = field(default_factory=Tolerances)
     hybrid: HybridSettings = field(default_factory=HybridSettings)
     mode: str = "position"  # or "hybrid"
-    contact_standoff_m: float = 2e-5  # position mode: command contact samples this far off the surface
+    contact_standoff_m: float = 2e-5  # command samples in contact this far off the modeled surface
     speed_scale: float = 1.0  # fraction of the velocity limits the time parametrisation uses
     record_rate_hz: float = 50.0
 

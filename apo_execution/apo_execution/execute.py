@@ -31,9 +31,10 @@ class Execution:
         self.goal = np.asarray(path.goal if goal is None else goal, dtype=float)
         self.wall0 = time.perf_counter()
         self.traj, self.refusal = validate(scene, path, config, self.table)
-        if self.refusal is None and config.mode == "position" and config.contact_standoff_m > 0 and path.segments:
+        if self.refusal is None and config.contact_standoff_m > 0 and path.segments:
             # the model's contact samples lie exactly on the surfaces: command them a hair off
-            # (a wall flush with a hole's edge otherwise catches the peg on the slightest error)
+            # (a wall flush with a hole's edge otherwise catches the peg on the slightest error;
+            # in hybrid mode the normal force then closes the standoff where a contact is there)
             shifted = replace(path, samples=np.column_stack([path.samples[:, 0],
                                                              standoff_path(self.table, path, config.contact_standoff_m)]))
             self.traj, self.refusal = validate(scene, shifted, config, self.table)

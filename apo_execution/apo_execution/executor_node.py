@@ -42,7 +42,7 @@ def make_node():
             pen = declare(self, "max_penetration_m", Tolerances.max_penetration_m,
                           "validation: deepest allowed overlap of a path sample with a fixed part [m]")
             standoff = declare(self, "contact_standoff_m", ExecConfig.contact_standoff_m,
-                               "position mode: command samples in contact this far off the modeled surfaces [m]")
+                               "command samples in contact this far off the modeled surfaces [m]")
             if mode not in ("position", "hybrid"):
                 raise InputError("parameters", "mode", f"{mode!r} is not position or hybrid")
             if not 0 < speed <= 1 or self.rate_hz <= 0 or self.rtf <= 0 or min(pos_tol, th_tol, pen) <= 0 \
