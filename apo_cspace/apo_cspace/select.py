@@ -134,7 +134,9 @@ def score_set(table, features, cs, poses, params):
             feat = features.get(cs)
         except InfeasibleContactSet:
             return np.zeros(k, dtype=bool), np.full(k, np.inf), np.full(k, np.inf)
-        q = nearest(feat, poses)
+        # Edges: the metric-nearest point (the in-slice one is far off near the class-3 pole).
+        # Facets: the paper's in-slice projection, as the path fit uses (pathfit.py).
+        q = nearest(feat, poses) if feat.dimension == 1 else feat.project(poses)
         d = config_distance(q, poses, table.m_radius)
         viol = np.maximum(0.0, -feat.validity(q))
         dim = feat.dimension
