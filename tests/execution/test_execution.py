@@ -36,8 +36,10 @@ def test_valid_path_succeeds_at_tight_clearance(mode):
     assert res["max_penetration_m"] < 5e-5  # no tunnelling
     assert res["tracking_error"]["max_position_m"] < 5e-4
     assert len(res["joint_states"]["t"]) > 10
-    if mode == "hybrid":  # presses on the floor with about the reference force at the end
-        assert 0.3 < res["segments"][1]["mean_contact_force_n"] < 3.0
+    if mode == "hybrid":  # presses on the floor: 0.5 N reference - 10 kN/m x 0.02 mm standoff = 0.3 N
+        assert 0.1 < res["segments"][1]["mean_contact_force_n"] < 1.0
+    else:  # commanded 0.02 mm off the floor: no force
+        assert res["segments"][1]["peak_contact_force_n"] < 0.1
 
 
 def test_penetrating_path_is_refused_and_nothing_moves():
