@@ -25,7 +25,7 @@ def fit_pinned(t, u, t0, t1, start=None, end=None):
     u = u.reshape(len(t), -1) if u.size else u.reshape(0, np.size(start if start is not None else end))
     n, d = u.shape
     span = max(t1 - t0, 1e-12)
-    max_terms = int(min(MAX_TERMS, max(0, n - 3)))
+    max_terms = int(min(MAX_TERMS, max(0, (n - 1) // 3)))
     pins = [None if start is None else np.asarray(start, dtype=float).reshape(d),
             None if end is None else np.asarray(end, dtype=float).reshape(d)]
     coef = np.zeros((2 + max_terms, d))
