@@ -48,7 +48,7 @@ rosbag2_bagfile_information:
         RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18
   - message_count: 1
     topic_metadata:
-      name: /tf_static
+      name: stereo/left/extrinsic_prior
       offered_qos_profiles:
       - avoid_ros_namespace_conventions: false
         deadline:
@@ -66,9 +66,9 @@ rosbag2_bagfile_information:
           sec: 0
         reliability: reliable
       serialization_format: cdr
-      type: tf2_msgs/msg/TFMessage
+      type: geometry_msgs/msg/TransformStamped
       type_description_hash: 
-        RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087
+        RIHS01_0a241f87d04668d94099cbb5ba11691d5ad32c2f29682e4eb5653424bd275206
   - message_count: 20
     topic_metadata:
       name: /clock
