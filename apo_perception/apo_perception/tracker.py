@@ -58,6 +58,9 @@ class TrackerConfig:
     max_step_m: float = 0.03  # larger jumps between trusted frames are not believed by ICP
     global_attempts: int = 3
     fixture_every: int = 4  # frames between fixture (camera pose) updates; the fixture is static
+    camera_window: int = 16  # fixture fits averaged into the camera pose
+    camera_jump_m: float = 0.001  # a fixture fit this far from the mean is not believed
+    camera_jump_deg: float = 0.25
     jump_px: float = 3.0  # disparity jumps: pixels next to them are dropped
     planar_refine: bool = True
     max_refine_shift_m: float = 0.002
@@ -181,7 +184,7 @@ class Tracker:
         self.lost = initial_pose is None
         self.rng = np.random.default_rng(config.seed)
         self._fixture_vis = None
-        self._frame, self._fixed_quality = -1, {}
+        self._frame, self._fixed_quality, self._cam_fits = -1, {}, []
         self._top_idx = np.nonzero(self.moving.normals[:, 2] > 0.5)[0]
 
     # ---- helpers -------------------------------------------------------------------
@@ -391,7 +394,7 @@ class Tracker:
         fit = icp(self.fixture, crop, T0, c.max_corr_m, c.icp_iterations, self._fixture_vis, scales) if len(crop) else None
         ok = fit is not None and fit.points >= c.min_points and fit.fitness >= c.min_fitness and fit.rmse <= c.max_rmse_m
         if ok:
-            self.T_world_cam = np.linalg.inv(fit.T)
+            ok = self._update_camera(np.linalg.inv(fit.T))
         T_cam_world = np.linalg.inv(self.T_world_cam)
         start = 0
         for m, part in zip(self.fixed, crops, strict=True):  # per-part quality from the joint fit's inliers
@@ -404,6 +407,23 @@ class Tracker:
             fitness = len(d) / n if n else 0.0
             rmse = float(np.sqrt(np.mean(d**2))) if len(d) else float("nan")
             res.quality[name] = self._fixed_quality[name] = Quality(fitness, rmse, n, ok and n > 0)
+
+    def _update_camera(self, T_world_cam):
+        """Fold a fixture fit into the camera pose: the mean of the recent consistent fits.
+
+        The fixture and camera are static, so fits that jump from the running mean (the
+        moving part hiding or touching a fixture wall near it) are not believed.
+        """
+        c = self.config
+        if self._cam_fits:
+            mean = mean_transform(self._cam_fits, np.ones(len(self._cam_fits)))
+            D = np.linalg.inv(mean) @ T_world_cam
+            angle = math.acos(max(-1.0, min(1.0, (np.trace(D[:3, :3]) - 1) / 2)))
+            if np.linalg.norm(D[:3, 3]) > c.camera_jump_m or angle > math.radians(c.camera_jump_deg):
+                return False
+        self._cam_fits = (self._cam_fits + [T_world_cam])[-c.camera_window:]
+        self.T_world_cam = mean_transform(self._cam_fits, np.ones(len(self._cam_fits)))
+        return True
 
     def _keep_fixed(self, res, lost):
         """Fixed parts at the last camera estimate: "held" between updates, untrusted while the
