@@ -122,11 +122,12 @@ def test_truncated_bag_reads_up_to_the_damage(tmp_path):
 def test_corrupt_bag_is_reported(tmp_path):
     dst, mcap = _copy_bag(tmp_path)
     data = bytearray(mcap.read_bytes())
-    data[len(data) // 3: len(data) // 3 + 64] = b"\xff" * 64
+    second = 17 + int.from_bytes(data[9:17], "little")  # magic (8) + header record: the next record
+    data[second + 1: second + 9] = b"\xff" * 8  # its length field: garbage
     mcap.write_bytes(bytes(data))
     reader = bagio.BagReader(dst)
     list(reader.messages())
-    assert reader.damage
+    assert reader.damage and reader.damage.startswith("corrupt MCAP")
 
 
 @pytest.mark.parametrize("make, problem", [
