@@ -22,11 +22,13 @@ AP_TOL = 1e-10  # m: alternating projection stops when the two projections are t
 AP_MAX_CYCLES = 2000
 NUMERIC_TOL = 1e-9  # m: the numeric search calls two features met when this close
 _LM_STEPS = 200
-# Observations per side that place a transition. Demonstrations slow down and speed up around
-# contact changes, so only the nearest few follow a line in time: on the bundled synthetic
-# demos (6 seeds, 132 transitions) the median error was 0.15 mm with 2 a side, 0.26 mm with 3,
-# 0.86 mm with 5, against 0.58 mm for the last observation itself.
-FIT_WINDOW = 2
+# Observations per side that place a transition, and the default fit: one line per side in
+# time, sharing the value at the transition (the speed often changes there). On the bundled
+# synthetic demos (person moving through contact changes; 6 seeds, 132 transitions, true
+# features) this gave a median error of 0.24 mm (mean 0.34) against 1.23 mm for the last
+# observation, and 0.46 mm vs 2.28 mm at 3x the noise; one straight line through 4 a side
+# gave 0.82 mm. (With demos that stop at every contact change, a 2-point line was best.)
+FIT_WINDOW = 4
 
 
 @dataclass
@@ -51,7 +53,7 @@ def transition_point(
     cross_check=False,
     tol=AP_TOL,
     max_cycles=AP_MAX_CYCLES,
-    fit="line",
+    fit="kink",
     window=FIT_WINDOW,
 ):
     """The configuration (3,) where a segment on ``feat_a`` ends and the next on ``feat_b`` starts.
@@ -63,8 +65,8 @@ def transition_point(
     t_a, t_b : optional times of those observations (s); uniform spacing is assumed without them.
     cache : optional FeatureCache for the union feature.
     cross_check : also run the alternating projection next to the closed form (reported in info).
-    fit : "line" (one line in time through both sides), "kink" (one slope per side, shared value
-        at the transition) or "mean" (average of the two sides' means).
+    fit : "kink" (one slope per side, shared value at the transition), "line" (one line in time
+        through both sides) or "mean" (average of the two sides' means).
     window : observations per side used for the fit (the nearest ones); None uses all given.
 
     Returns
@@ -120,7 +122,7 @@ def _times(ka, kb, t_a, t_b):
     return ta, tb, 0.5 * (ta[-1] + tb[0])
 
 
-def fit_at_transition(ta, ya, tb, yb, t_star, fit="line"):
+def fit_at_transition(ta, ya, tb, yb, t_star, fit="kink"):
     """Value (d,) at t_star of a line in time through ya (Ka, d) then yb (Kb, d).
 
     ``fit="kink"``: with at least two samples on each side the two slopes are independent

@@ -141,7 +141,7 @@ def test_fit_at_transition_recovers_a_kinked_line():
     ta, tb = np.arange(-4.0, 0.0), np.arange(0.0, 4.0)
     ya = (2.0 + 0.5 * (ta + 0.5))[:, None]
     yb = (2.0 - 1.5 * (tb + 0.5))[:, None]
-    assert fit_at_transition(ta, ya, tb, yb, -0.5) == pytest.approx([2.0])
+    assert fit_at_transition(ta, ya, tb, yb, -0.5, fit="kink") == pytest.approx([2.0])
     one = fit_at_transition(ta[:1], ya[:1], tb[:1], yb[:1], -0.5)  # one sample a side: a single line
     assert one == pytest.approx([np.interp(-0.5, [ta[0], tb[0]], [ya[0, 0], yb[0, 0]])])
     assert fit_at_transition(ta[:1], ya[:1], tb[:0], yb[:0], -0.5) == pytest.approx(ya[0])

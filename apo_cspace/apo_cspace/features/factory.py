@@ -179,7 +179,11 @@ def _along_edge(table, contacts, geoms, rows_n, rows_k, owner, base, grid):
     if not np.any(live):  # every extra row is implied by the pair: still an edge
         return ThetaEdge(table, contacts, geoms, bn, bk, _edge_kind(geoms, owner, base))
     r = int(np.flatnonzero(live)[0])
-    roots = _bracketed_roots(lambda th: h(th)[0][:, r], grid, hg[:, r])
+
+    def f(th):
+        return h(th)[0][:, r]
+
+    roots = np.r_[_bracketed_roots(f, grid, hg[:, r]), _tangent_roots(f, grid, hg[:, r])]
     cand = []
     if len(roots):
         res, t = h(roots)
@@ -195,12 +199,15 @@ def _along_edge(table, contacts, geoms, rows_n, rows_k, owner, base, grid):
 
 
 def _bracketed_roots(f, grid, fg):
-    """Roots of a scalar function of theta bracketed by sign changes on the grid (vectorized bisection)."""
+    """Roots of a scalar function of theta bracketed by sign changes on the grid."""
     k = np.flatnonzero(np.sign(fg[:-1]) * np.sign(fg[1:]) <= 0)
     if not len(k):
         return np.zeros(0)
-    lo, hi, flo = grid[k].copy(), grid[k + 1].copy(), fg[k].copy()
-    fhi = fg[k + 1].copy()
+    return _bisect(f, grid[k].copy(), grid[k + 1].copy(), fg[k].copy(), fg[k + 1].copy())
+
+
+def _bisect(f, lo, hi, flo, fhi):
+    """Vectorized bisection on brackets [lo, hi] with sign(f(lo)) != sign(f(hi)), then secant steps."""
     for _ in range(BISECT_STEPS):
         mid = 0.5 * (lo + hi)
         fm = f(mid)
@@ -217,8 +224,43 @@ def _bracketed_roots(f, grid, fg):
     return x1
 
 
+def _tangent_roots(f, grid, fg):
+    """Roots the grid misses: a double root, or two roots inside one grid cell.
+
+    At each local minimum of |f| without a sign change, f' = 0 is found by bisection; that
+    point is the root when f vanishes there, and splits the cell into two sign-change
+    brackets when f has the other sign there.
+    """
+    a = np.abs(fg)
+    k = np.flatnonzero((a[1:-1] < a[:-2]) & (a[1:-1] <= a[2:]) & (np.sign(fg[:-2]) == np.sign(fg[2:]))) + 1
+    if not len(k):
+        return np.zeros(0)
+    step = 1e-6
+
+    def df(th):
+        return (f(th + step) - f(th - step)) / (2 * step)
+
+    lo, hi = grid[k - 1].copy(), grid[k + 1].copy()
+    dlo = df(lo)
+    for _ in range(2 * BISECT_STEPS):
+        mid = 0.5 * (lo + hi)
+        dm = df(mid)
+        left = np.sign(dm) * np.sign(dlo) <= 0
+        hi = np.where(left, mid, hi)
+        lo, dlo = np.where(left, lo, mid), np.where(left, dlo, dm)
+    tip = 0.5 * (lo + hi)
+    ftip = f(tip)
+    split = np.sign(ftip) * np.sign(fg[k]) < 0
+    out = [tip[~split]]
+    if np.any(split):
+        kk, t, ft = k[split], tip[split], ftip[split]
+        out.append(_bisect(f, grid[kk - 1].copy(), t.copy(), fg[kk - 1].copy(), ft.copy()))
+        out.append(_bisect(f, t.copy(), grid[kk + 1].copy(), ft.copy(), fg[kk + 1].copy()))
+    return np.concatenate(out)
+
+
 def _numeric_candidates(table, contacts, grid, hg, tg):
-    """Fallback for tangent roots (no sign change): Gauss-Newton from local minima of the residual."""
+    """Last resort: Gauss-Newton (numeric projection) from local minima of the residual along the edge."""
     size = np.sum(hg**2, axis=1)
     k = np.flatnonzero((size <= np.roll(size, 1)) & (size <= np.roll(size, -1)))
     if not len(k):
