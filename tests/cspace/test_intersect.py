@@ -170,3 +170,12 @@ def test_one_sided_and_empty_windows(hole, t3):
     assert q[2] == pytest.approx(0.2)
     with pytest.raises(ValueError, match="at least one"):
         transition_point(hole, fa, edge, np.zeros((0, 3)), np.zeros((0, 3)))
+
+
+def test_transition_is_clamped_to_the_union_edges_valid_range(hole, t3):
+    """Observations just past T3's upper end (theta 0.5857): the transition is put at that end."""
+    fa, _, edge = t3
+    obs_a = fa.point(np.column_stack([np.full(4, 0.5), np.full(4, 0.60)]))
+    obs_b = edge.point(np.full((4, 1), 0.60))
+    q, info = transition_point(hole, fa, edge, obs_a, obs_b)
+    assert q[2] == pytest.approx(0.5856855, abs=1e-6) and info["validity_b"] > -1e-9
