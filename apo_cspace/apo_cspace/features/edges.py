@@ -56,8 +56,14 @@ class ThetaEdge(Feature):
     def valid_intervals(self):
         """Theta intervals [(lo, hi), ...] where validity >= 0, ends refined by bisection.
 
-        An interval that wraps through theta = pi is returned once, with hi > pi.
+        An interval that wraps through theta = pi is returned once, with hi > pi. Computed
+        once per feature.
         """
+        if getattr(self, "_intervals", None) is None:
+            self._intervals = self._search_intervals()
+        return list(self._intervals)
+
+    def _search_intervals(self):
         grid = np.linspace(-np.pi, np.pi, RANGE_GRID)
         ok = self.validity(grid[:, None]) >= 0
         if ok.all():
