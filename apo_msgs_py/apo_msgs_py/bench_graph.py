@@ -29,7 +29,7 @@ def register(parser):
     """Node graph: pose -> contact set / segmentation latency, model latency, max replay rate."""
     parser.add_argument("--reps", type=int, default=3, help="demonstrations for the latency figures")
     parser.add_argument("--period-ms", type=float, default=50.0, help="pose period in the latency run")
-    parser.add_argument("--rates", type=float, nargs="+", default=[1, 2, 4, 8, 16, 32, 64])
+    parser.add_argument("--rates", type=float, nargs="+", default=[1, 4, 16, 64, 256, 1024])
     parser.add_argument("--bag", default=None)
     parser.set_defaults(func=run)
 

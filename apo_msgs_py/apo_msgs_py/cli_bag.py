@@ -118,16 +118,16 @@ def run_play(args):
         if args.delay > 0:
             time.sleep(args.delay)
         info = player.info
-        print(f"[INFO] [apo_bag_play]: playing {args.bag}: {info['count']} messages on "
+        count = sum(t.count for t in info["topics"] if t.name in player.pubs)
+        print(f"[INFO] [apo_bag_play]: playing {args.bag}: {count} messages on "
               f"{len(player.pubs)} topics over {(info['end_ns'] - info['start_ns']) * 1e-9:.3f} s "
               f"at rate {args.rate:g}", flush=True)
         while True:
             n = player.play_once(stop)
-            if stop():
+            if stop() or not args.loop:
                 break
-            if not args.loop:
-                break
-        print(f"[INFO] [apo_bag_play]: done: published {player.played or n} messages", flush=True)
+        print(f"[INFO] [apo_bag_play]: done: published {player.played + (n if stop() else 0)} messages",
+              flush=True)
         graph.spin_for(node, 0.2)  # let reliable writers hand over the last samples
     return 0
 

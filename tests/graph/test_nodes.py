@@ -61,3 +61,20 @@ def test_launcher_stops_everything_when_one_dies():
     assert launcher.wait() == 1
     assert launcher.died is dying
     assert procs[0].popen.returncode == 0 and not any("Traceback" in x for x in procs[0].lines)
+
+
+def test_topic_and_node_tools_see_the_graph(started):
+    from conftest import BUNDLED, apo_argv, run_apo
+
+    started.start(node("apo_perception.tracker_node"))
+    started.start(apo_argv("bag", "play", BUNDLED, "--loop", "--rate", "2", "--topics", "/logged/peg/pose"))
+    nodes = run_apo("node", "list")
+    assert nodes.returncode == 0 and "/tracker" in nodes.stdout.split(), nodes.stdout
+    listed = run_apo("topic", "list", "-t")
+    assert "/tracker/peg/pose [geometry_msgs/msg/PoseStamped]" in listed.stdout.splitlines(), listed.stdout
+    info = run_apo("topic", "info", "/tracker/peg/pose")
+    assert "Type: geometry_msgs/msg/PoseStamped\nPublisher count: 1\n" in info.stdout, info.stdout
+    hz = run_apo("topic", "hz", "/tracker/peg/pose", "--timeout", "6")
+    assert hz.returncode == 0 and "average rate: " in hz.stdout and "\tmin: " in hz.stdout, hz.stdout
+    echo = run_apo("topic", "echo", "/tracker/peg/pose", "--times", "2", "--timeout", "30")
+    assert echo.stdout.count("\n---\n") == 2 and echo.stdout.startswith("header:"), echo.stdout
