@@ -15,6 +15,7 @@ from apo_cspace.features.edges import FixedThetaLine, ThetaEdge, eval_rows, solv
 from apo_cspace.features.facets import Facet
 from apo_cspace.features.free import FreeSpace
 from apo_cspace.features.geometry import contact_geometry
+from apo_cspace.features.roots import bracketed_roots, tangent_roots
 from apo_cspace.features.vertex import Vertex
 from apo_cspace.numeric import project_numeric
 
@@ -24,8 +25,6 @@ CONSISTENT_TOL = 1e-9  # m: a row residual below this is satisfied
 VALID_SLACK = 1e-9  # m: a solution this far outside its validity range still counts
 ANGLE_TOL = 1e-9  # rad: two ee contacts agree on theta
 GRID = 721  # theta samples on [-pi, pi] for bracketing roots (0.5 degree)
-BISECT_STEPS = 20  # bracket width 0.5 deg / 2^20 ~ 1e-8 rad, then secant steps
-SECANT_STEPS = 3
 # Row normals and offsets are trig polynomials of degree <= 2 in theta, so "zero at every
 # theta" is decided exactly on a few distinct samples.
 PROBE = np.linspace(-np.pi, np.pi, 10)[:-1] + 0.1234
@@ -183,7 +182,7 @@ def _along_edge(table, contacts, geoms, rows_n, rows_k, owner, base, grid):
     def f(th):
         return h(th)[0][:, r]
 
-    roots = np.r_[_bracketed_roots(f, grid, hg[:, r]), _tangent_roots(f, grid, hg[:, r])]
+    roots = np.r_[bracketed_roots(f, grid, hg[:, r]), tangent_roots(f, grid, hg[:, r])]
     cand = []
     if len(roots):
         res, t = h(roots)
@@ -196,67 +195,6 @@ def _along_edge(table, contacts, geoms, rows_n, rows_k, owner, base, grid):
     cand = _dedupe(np.array(cand))
     margin = Vertex(table, contacts, geoms, cand).margin_on(cand)
     return _best(contacts, [(Vertex(table, contacts, geoms, q[None, :]), float(m)) for q, m in zip(cand, margin, strict=True)])
-
-
-def _bracketed_roots(f, grid, fg):
-    """Roots of a scalar function of theta bracketed by sign changes on the grid."""
-    k = np.flatnonzero(np.sign(fg[:-1]) * np.sign(fg[1:]) <= 0)
-    if not len(k):
-        return np.zeros(0)
-    return _bisect(f, grid[k].copy(), grid[k + 1].copy(), fg[k].copy(), fg[k + 1].copy())
-
-
-def _bisect(f, lo, hi, flo, fhi):
-    """Vectorized bisection on brackets [lo, hi] with sign(f(lo)) != sign(f(hi)), then secant steps."""
-    for _ in range(BISECT_STEPS):
-        mid = 0.5 * (lo + hi)
-        fm = f(mid)
-        left = np.sign(fm) * np.sign(flo) <= 0
-        hi, fhi = np.where(left, mid, hi), np.where(left, fm, fhi)
-        lo, flo = np.where(left, lo, mid), np.where(left, flo, fm)
-    x0, f0, x1, f1 = lo, flo, hi, fhi
-    for _ in range(SECANT_STEPS):  # the bracket is tiny and the function smooth: secant converges fast
-        den = f1 - f0
-        ok = np.abs(den) > 0
-        x2 = np.where(ok, x1 - f1 * (x1 - x0) / np.where(ok, den, 1.0), x1)
-        x2 = np.clip(x2, lo, hi)
-        x0, f0, x1, f1 = x1, f1, x2, f(x2)
-    return x1
-
-
-def _tangent_roots(f, grid, fg):
-    """Roots the grid misses: a double root, or two roots inside one grid cell.
-
-    At each local minimum of |f| without a sign change, f' = 0 is found by bisection; that
-    point is the root when f vanishes there, and splits the cell into two sign-change
-    brackets when f has the other sign there.
-    """
-    a = np.abs(fg)
-    k = np.flatnonzero((a[1:-1] < a[:-2]) & (a[1:-1] <= a[2:]) & (np.sign(fg[:-2]) == np.sign(fg[2:]))) + 1
-    if not len(k):
-        return np.zeros(0)
-    step = 1e-6
-
-    def df(th):
-        return (f(th + step) - f(th - step)) / (2 * step)
-
-    lo, hi = grid[k - 1].copy(), grid[k + 1].copy()
-    dlo = df(lo)
-    for _ in range(2 * BISECT_STEPS):
-        mid = 0.5 * (lo + hi)
-        dm = df(mid)
-        left = np.sign(dm) * np.sign(dlo) <= 0
-        hi = np.where(left, mid, hi)
-        lo, dlo = np.where(left, lo, mid), np.where(left, dlo, dm)
-    tip = 0.5 * (lo + hi)
-    ftip = f(tip)
-    split = np.sign(ftip) * np.sign(fg[k]) < 0
-    out = [tip[~split]]
-    if np.any(split):
-        kk, t, ft = k[split], tip[split], ftip[split]
-        out.append(_bisect(f, grid[kk - 1].copy(), t.copy(), fg[kk - 1].copy(), ft.copy()))
-        out.append(_bisect(f, t.copy(), grid[kk + 1].copy(), ft.copy(), fg[kk + 1].copy()))
-    return np.concatenate(out)
 
 
 def _numeric_candidates(table, contacts, grid, hg, tg):
