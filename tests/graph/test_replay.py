@@ -138,3 +138,17 @@ def test_late_joiner_still_gets_the_latched_model(replay, started):
     model = cv.json_from_msg(got.decoded("/model/json")[-1])
     first = f"x: {model['path'][0][1]!r}"
     assert first in out
+
+
+@pytest.mark.skipif(not launch.has_module("apo_execution.executor_node"), reason="no executor node yet")
+def test_late_joining_executor_receives_the_latched_path(replay, started, rclpy_node):
+    """An executor started after the model was published still gets model/path and acts on it."""
+    _, _, tmp = replay
+    r = run_apo("bag", "export", BUNDLED, "--csv", tmp / "late.csv", "--scene", tmp / "late_scene.json")
+    assert r.returncode == 0, r.stderr
+    got = Collector(rclpy_node, ["/executor/status"])
+    ex = started.start(launch.node_argv("apo_execution.executor_node", "executor",
+                                        {"scene_file": str(tmp / "late_scene.json"), "real_time_factor": 50.0}))
+    states = lambda: [cv.execution_status_from_msg(m)["state"] for m in got.decoded("/executor/status")]  # noqa: E731
+    assert spin_until(rclpy_node, lambda: any(s != "waiting" for s in states())), (states(), ex.poll())
+    assert {"executing", "refused", "done"} & set(states())  # it received the path: it ran or judged it
