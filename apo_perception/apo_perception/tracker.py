@@ -14,7 +14,8 @@ Pipeline per frame (stage times in ``FrameResult.stage_ms``):
 
 A pose is trusted only if it passes every gate (points, fitness, RMSE, lying flat on the
 plane); an untrusted frame keeps no pose. A lost part is re-acquired globally; that pose is
-only a hypothesis (the frame stays untrusted) until ICP tracking from it passes the gates.
+only a hypothesis (the frame stays untrusted), and so is the next tracked frame while ICP
+settles it; trust resumes after that, when the fit passes the gates.
 """
 
 import math
@@ -57,6 +58,7 @@ class TrackerConfig:
     max_height_m: float = 0.002
     max_step_m: float = 0.03  # larger jumps between trusted frames are not believed by ICP
     global_attempts: int = 3
+    probation_frames: int = 1  # tracked frames after a re-acquisition that are not yet trusted
     fixture_every: int = 4  # frames between fixture (camera pose) updates; the fixture is static
     camera_window: int = 16  # fixture fits averaged into the camera pose
     camera_jump_m: float = 0.001  # a fixture fit this far from the mean is not believed
@@ -79,7 +81,7 @@ class Quality:
     rmse: float
     points: int
     trusted: bool
-    source: str = "icp"  # icp | global | none
+    source: str = "icp"  # icp | global | settling | held | none
 
 
 @dataclass
@@ -184,7 +186,7 @@ class Tracker:
         self.lost = initial_pose is None
         self.rng = np.random.default_rng(config.seed)
         self._fixture_vis = None
-        self._frame, self._fixed_quality, self._cam_fits = -1, {}, []
+        self._frame, self._fixed_quality, self._cam_fits, self._probation = -1, {}, [], 0
         self._top_idx = np.nonzero(self.moving.normals[:, 2] > 0.5)[0]
 
     # ---- helpers -------------------------------------------------------------------
@@ -327,6 +329,12 @@ class Tracker:
         if fit is not None and source == "global":
             # a re-acquisition is a hypothesis: tracked from in the next frame, never output itself
             res.quality[name] = Quality(fit.fitness, fit.rmse, fit.points, False, source)
+            self.prev, self.last, self.lost = None, self._unwrap(planar), False
+            self._probation = c.probation_frames
+        elif fit is not None and self._probation > 0:
+            # the first frames tracked from a re-acquisition settle it (a box can slide along itself)
+            self._probation -= 1
+            res.quality[name] = Quality(fit.fitness, fit.rmse, fit.points, False, "settling")
             self.prev, self.last, self.lost = None, self._unwrap(planar), False
         elif fit is not None:
             planar = self._unwrap(planar)

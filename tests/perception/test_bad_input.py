@@ -17,7 +17,8 @@ def _scene_file(tmp_path, scene):
     return p
 
 
-def test_truncated_bag_tracks_frames_before_damage(short_bag, tmp_path, capsys):
+@pytest.mark.parametrize("damage", ["truncated", "corrupt"])
+def test_damaged_bag_tracks_frames_before_damage(short_bag, tmp_path, capsys, damage):
     path, scene, _ = short_bag
     cut = tmp_path / "cut"
     shutil.copytree(path, cut)
@@ -29,12 +30,16 @@ def test_truncated_bag_tracks_frames_before_damage(short_bag, tmp_path, capsys):
     assert len(chunks) >= 2
     mid = chunks[len(chunks) // 2]
     data = mcap.read_bytes()
-    mcap.write_bytes(data[: mid.chunk_start_offset + mid.chunk_length // 2])  # cut inside a middle chunk
+    cut_at = mid.chunk_start_offset + mid.chunk_length // 2
+    if damage == "truncated":
+        mcap.write_bytes(data[:cut_at])  # cut inside a middle chunk
+    else:  # garbage inside a middle chunk's compressed data
+        mcap.write_bytes(data[:cut_at] + bytes(range(256)) * 64 + data[cut_at + 256 * 64 :])
     out = tmp_path / "obs.csv"
     code = main(["track", "--bag", str(cut), "--scene", str(_scene_file(tmp_path, scene)), "-o", str(out), "-q"])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2
-    assert len(err) == 1 and str(cut) in err[0] and "truncated" in err[0]
+    assert len(err) == 1 and str(cut) in err[0] and ("truncated" in err[0] or "corrupt" in err[0])
     rows = out.read_text().splitlines()
     assert rows[0].startswith("t,x,y,theta")
     assert 2 <= len(rows) - 1 < 10  # some frames before the cut, not all

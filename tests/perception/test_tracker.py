@@ -28,7 +28,8 @@ def test_recovers_after_a_jump(jump_bag):
     assert sum(r.trusted for r in results[:5]) >= 3
     after = results[5:]
     assert any(r.quality[r.moving].source == "global" for r in after[:2])
-    assert sum(r.trusted for r in after) >= 4
+    assert sum(r.trusted for r in after) >= 3  # the re-acquired and the settling frame are left out
+    assert all(not r.trusted for r in results if r.quality[r.moving].source in ("global", "settling"))
     for r, q in zip(results, poses, strict=True):
         if r.trusted:  # a trusted pose is never a wrong one
             assert np.hypot(*(r.planar[:2] - q[:2])) < 0.003
