@@ -55,7 +55,7 @@ def test_malformed_file(tmp_path, base):
         (lambda d: d["legs"][1]["contacts"][0].update(fixed="left/e0"), ["seam"]),
         (
             lambda d: d["legs"][-1]["contacts"].append({"kind": "ve", "moving": "peg/v0", "fixed": "floor/e2"}),
-            ["legs[6] (centre-on-floor)", "not a reduced contact set"],
+            ["legs[6] (seat-in-corner)", "not a reduced contact set"],
         ),
         (lambda d: d["legs"][1].update(until={"made": {"kind": "vv", "moving": "peg/v0", "fixed": "left/v2"}}), ["vv"]),
         (lambda d: d["legs"][0].update(free="nope"), ["legs[0] (approach).free"]),

@@ -24,7 +24,7 @@ EXPECTED = {
         S("ev peg/e3 left/v2", "ve peg/v1 right/e3"),
         S("ve peg/v1 right/e3"),
         S("ee peg/e1 right/e3"),
-        S("ee peg/e0 floor/e2"),
+        S("ee peg/e1 right/e3", "ee peg/e0 floor/e2"),
     ],
     "peg-in-hole-tilted": [
         S(),
@@ -33,7 +33,7 @@ EXPECTED = {
         S("ev peg/e3 left/v2", "ve peg/v1 right/e3"),
         S("ve peg/v1 right/e3"),
         S("ee peg/e1 right/e3"),
-        S("ee peg/e0 floor/e2"),
+        S("ee peg/e1 right/e3", "ee peg/e0 floor/e2"),
     ],
     "ladder": [
         S(),
@@ -43,7 +43,7 @@ EXPECTED = {
         S("ee rod/e3 corner/e2"),
     ],
     "corner-pivot": [S(), S("ve plate/v0 step/e2"), S("vv plate/v0 step/v2"), S("ee plate/e0 step/e1")],
-    "chamfered-slot": [S(), S("ve peg/v0 block/e7"), S("ee peg/e3 block/e6"), S("ee peg/e0 block/e5")],
+    "chamfered-slot": [S(), S("ve peg/v0 block/e7"), S("ee peg/e3 block/e6"), S("ee peg/e3 block/e6", "ee peg/e0 block/e5")],
 }
 # contact states at the leg transitions (c-space vertices/edges where legs meet)
 TRANSITIONS = {
@@ -102,7 +102,7 @@ def test_true_contacts_from_geometry(demo):
             d = [np.abs(demo.true_poses[i] - e).max() for e in (s.start, s.end)]
             if min(d) > 1e-5:  # away from transitions, where the next contact is within eps
                 interior.append(i)
-    assert len(interior) > 0.8 * len(demo.t)
+    assert len(interior) > 0.7 * len(demo.t)  # the final hold in a corner sits at its leg's end
     q = demo.true_poses[interior]
     truth = [demo.true_contacts[i] for i in interior]
     assert exact_contacts(table, q) == truth

@@ -41,7 +41,7 @@ def test_generate_writes_three_files(tmp_path, capsys):
     truth = json.loads((out / "truth.json").read_text(encoding="utf-8"))
     true = np.array([f["pose"] for f in truth["frames"]])
     assert 0.0005 < np.std(obs[:, 1:3] - true[:, :2]) < 0.002
-    assert [len(s["contacts"]) for s in truth["segments"]] == [0, 1, 1, 2, 1, 1, 1]
+    assert [len(s["contacts"]) for s in truth["segments"]] == [0, 1, 1, 2, 1, 1, 2]
 
 
 def test_generate_bad_input_exits_2(tmp_path, capsys):

@@ -24,7 +24,7 @@ EXPECTED = [
     frozenset({C("ev", "peg/e3", "left/v2"), C("ve", "peg/v1", "right/e3")}),
     frozenset({C("ve", "peg/v1", "right/e3")}),
     frozenset({C("ee", "peg/e1", "right/e3")}),
-    frozenset({C("ee", "peg/e0", "floor/e2")}),
+    frozenset({C("ee", "peg/e1", "right/e3"), C("ee", "peg/e0", "floor/e2")}),
 ]
 
 
@@ -42,8 +42,8 @@ def test_default_is_64_frames_with_paper_like_sequence(demo):
     assert demo.true_segments[0].first == 0 and demo.true_segments[-1].last == 63
     for a, b in zip(demo.true_segments, demo.true_segments[1:], strict=False):
         assert b.first == a.last + 1
-    # final pose: peg flush on the hole's floor, centred
-    np.testing.assert_allclose(demo.true_poses[-1], [0.0, -0.05, 0.0], atol=1e-12)
+    # final pose: peg seated in the hole's bottom right corner (flush on floor and wall)
+    np.testing.assert_allclose(demo.true_poses[-1], [0.0005, -0.05, 0.0], atol=1e-12)
 
 
 def test_legs_are_continuous_and_contacts_hold(demo):
