@@ -11,6 +11,7 @@
 Messages stay rclpy CDR bytes end to end (ros2-wheels.md §5).
 """
 
+import functools
 import os
 import shutil
 import tempfile
@@ -49,6 +50,7 @@ def typestore():
     return _TYPESTORE
 
 
+@functools.cache
 def msgdef(type_name):
     """(concatenated ros2msg definition, RIHS01 hash) of a message type; KeyError if unknown."""
     ts = typestore()

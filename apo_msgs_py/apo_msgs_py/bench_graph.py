@@ -111,6 +111,25 @@ def replay_run(rig, path, rate):
     return ok and got == n and len(rig.model["observations"]) == n, got, time.perf_counter() - start
 
 
+def offline_build_ms(records):
+    """Wall ms of the core's final model on the bag's poses (what path_modeler runs at the end)."""
+    from rclpy.serialization import deserialize_message
+
+    from apo_contacts.scene import scene_from_json
+    from apo_cspace.model import IncrementalModeler
+    from apo_msgs_py.cli_bag import poses_of
+
+    scene_raw = [raw for name, _, _, raw in records if name == "/scene"][-1]
+    scene = scene_from_json(cv.json_from_msg(deserialize_message(scene_raw, topics.SCENE.msg_class())))
+    t, poses = poses_of(records, "/" + topics.logged_pose("peg").name)
+    inc = IncrementalModeler(scene)
+    for ti, q in zip(t, poses, strict=True):
+        inc.add(ti, q)
+    start = time.perf_counter()
+    inc.finish()
+    return 1e3 * (time.perf_counter() - start)
+
+
 def run(args):
     bag = args.bag or bundled_bag()
     records = bagio.read_bag(bag)
@@ -142,6 +161,9 @@ def run(args):
             print(f"  pose -> contact set:           median {statistics.median(cs):7.2f}  p99 {pct(cs, 0.99):7.2f}")
             print(f"  pose -> updated segmentation:  median {statistics.median(ss):7.2f}  p99 {pct(ss, 0.99):7.2f}")
             print(f"  last pose -> full model:       median {statistics.median(ms):7.1f}  max {max(ms):7.1f}")
+            build = offline_build_ms(records)
+            print(f"  of which the modeling core (IncrementalModeler.finish = build_model, in this process): "
+                  f"{build:.1f}")
             span = (records[-1][2] - records[0][2]) * 1e-9
             best = None
             print(f"replay of the {span:.2f} s bag through the graph:")

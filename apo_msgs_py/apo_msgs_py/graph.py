@@ -21,6 +21,10 @@ def tool_node(verb, use_sim_time=False):
         node = rclpy.create_node(f"_apo_{verb}_{os.getpid()}",
                                  parameter_overrides=[Parameter("use_sim_time", value=use_sim_time)])
         yield node
+    except Exception:
+        if rclpy.ok():
+            raise
+        raise KeyboardInterrupt from None  # rcl calls fail once Ctrl-C/SIGTERM shut the context down
     finally:
         if node is not None:
             node.destroy_node()
