@@ -152,6 +152,8 @@ def evaluate(scene, demo, sigma_xy):
         if base != "model":
             _, refusal = validate(scene, paths[base], ExecConfig(), table)
             rec["would_be_refused"] = refusal is not None
+        elif res.get("final"):  # how far the run ended from the model's own goal
+            rec["model_goal_error_m"] = float(np.hypot(*(np.asarray(res["final"][:2]) - paths[base].goal[:2])))
         out[method] = rec
     return out, model_s
 
