@@ -14,12 +14,16 @@ from apo_contacts.errors import InputError
 EXIT_BAD_INPUT = 2
 
 
-def build_parser():
+def build_parser(only=None):
+    """The argument parser; with ``only``, just that sub-command is loaded (imports are slow:
+    a command's module may pull in open3d or pybullet, which the others do not need)."""
     parser = argparse.ArgumentParser(
         prog="apo", description="APO: assembly plans from observation (planar peg-in-hole and friends)."
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for ep in sorted(entry_points(group="apo.commands"), key=lambda e: e.name):
+        if only is not None and ep.name != only:
+            continue
         register = ep.load()
         doc = (register.__doc__ or "").strip().splitlines()
         p = sub.add_parser(ep.name, help=doc[0] if doc else None, description=doc[0] if doc else None)
@@ -28,7 +32,10 @@ def build_parser():
 
 
 def main(argv=None):
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    names = {ep.name for ep in entry_points(group="apo.commands")}
+    first = next((a for a in argv if not a.startswith("-")), None)
+    parser = build_parser(only=first if first in names else None)
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()
