@@ -8,7 +8,12 @@
   <license>Apache-2.0</license>
   <exec_depend>apo_contacts</exec_depend>
   <exec_depend>apo_cspace</exec_depend>
+  <exec_depend>apo_msgs_py</exec_depend>
+  <exec_depend>rclpy</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-shapely</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <!-- pip-only: pybullet (simulation), ompl==2.0.1 (apo bench execution's planner comparison) -->
   <test_depend>python3-pytest</test_depend>
   <export>
     <build_type>ament_python</build_type>
