@@ -21,6 +21,7 @@ def register(parser):
 
 
 def run(args):
+    from apo_cspace import model as model_module
     from apo_cspace.evaluate import score_model
     from apo_cspace.model import ModelParams, build_model
     from apo_cspace.synth import builtin_names, generate, load_builtin
@@ -28,8 +29,9 @@ def run(args):
     print(machine_line())
     print(f"noise: sigma_xy {args.sigma_xy * 1e3:.2f} mm, sigma_theta {args.sigma_theta_deg:.2f} deg; "
           f"median of {args.repeats} timed runs; accuracy over {args.seeds} seeds")
-    head = (f"{'scene':<16}{'verts':>6}{'frames':>7}{'segs':>5}{'seq ok':>8}{'contact %':>10}"
-            f"{'rms raw':>9}{'rms corr':>9}{'ratio':>7}{'pen (m)':>10}{'ms/obs':>8}{'ms total':>9}")
+    print("ms/obs: cold run (the scene's c-space features built anew); warm: features kept from a previous log")
+    head = (f"{'scene':<19}{'verts':>6}{'frames':>7}{'segs':>5}{'seq ok':>8}{'contact %':>10}"
+            f"{'rms raw':>9}{'rms corr':>9}{'ratio':>7}{'pen (m)':>10}{'ms/obs':>8}{'warm':>8}{'ms total':>9}")
     print(head)
     worst = {"accuracy": 1.0, "ratio": 0.0, "pen": 0.0}
     for name in args.scenes or builtin_names():
@@ -50,19 +52,23 @@ def run(args):
                 cors.append(s.rms_corrected_mm)
                 pens.append(s.max_penetration_m)
                 segs.append(len(model.segments))
-            times = []
+            cold, warm = [], []
             for _ in range(args.repeats):
+                model_module._SCENES.clear()  # cold: the scene's c-space features built anew
                 t0 = time.perf_counter()
                 build_model(scene, demo0.t, demo0.observed, ModelParams.for_scene(scene))
-                times.append(time.perf_counter() - t0)
-            med = statistics.median(times)
+                cold.append(time.perf_counter() - t0)
+                t0 = time.perf_counter()  # warm: features kept from the previous log of the scene
+                build_model(scene, demo0.t, demo0.observed, ModelParams.for_scene(scene))
+                warm.append(time.perf_counter() - t0)
+            med, med_warm = statistics.median(cold), statistics.median(warm)
             ratio = statistics.mean(cors) / statistics.mean(raws)
             worst["accuracy"] = min(worst["accuracy"], min(accs))
             worst["ratio"] = max(worst["ratio"], ratio)
             worst["pen"] = max(worst["pen"], max(pens))
-            print(f"{name:<16}{verts:>6}{frames:>7}{statistics.median(segs):>5.0f}{sum(oks):>5}/{len(oks):<2}"
+            print(f"{name:<19}{verts:>6}{frames:>7}{statistics.median(segs):>5.0f}{sum(oks):>5}/{len(oks):<2}"
                   f"{100 * statistics.mean(accs):>10.2f}{statistics.mean(raws):>9.3f}{statistics.mean(cors):>9.3f}"
-                  f"{ratio:>7.2f}{max(pens):>10.1e}{1e3 * med / frames:>8.3f}{1e3 * med:>9.1f}")
+                  f"{ratio:>7.2f}{max(pens):>10.1e}{1e3 * med / frames:>8.3f}{1e3 * med_warm / frames:>8.3f}{1e3 * med:>9.1f}")
     print(f"worst: contact accuracy {100 * worst['accuracy']:.2f}% (target >= 98), "
           f"corrected/raw RMS {worst['ratio']:.2f} (target <= 0.5), penetration {worst['pen']:.1e} m (target <= 1e-6)")
     return 0

@@ -9,6 +9,7 @@ provisional segmentation while a demonstration is still running (the path_modele
 and its ``finish`` is exactly ``build_model`` on everything it was given.
 """
 
+import json
 import time
 from dataclasses import dataclass, field
 
@@ -119,6 +120,27 @@ class Model:
         return lines
 
 
+_SCENES = {}  # scene JSON -> (FeatureTable, FeatureCache): c-space features outlive one log
+_SCENES_KEPT = 8
+
+
+def scene_features(scene):
+    """The feature table and the (shared, growing) c-space feature cache of a scene.
+
+    Building a feature (solving for c-space vertices, validity intervals) costs far more
+    than projecting onto it, and the same scene is modeled again and again (every
+    demonstration, every frame of a live one), so features are kept per scene.
+    """
+    key = json.dumps(scene.to_json(), sort_keys=True)
+    hit = _SCENES.get(key)
+    if hit is None:
+        if len(_SCENES) >= _SCENES_KEPT:
+            _SCENES.pop(next(iter(_SCENES)))
+        table = FeatureTable(scene)
+        hit = _SCENES[key] = (table, FeatureCache(table))
+    return hit
+
+
 def build_model(scene, t, poses, params=None, progress=None):
     """Model the observed compliant motion; returns a Model (to_json: formats.md model)."""
     t = np.asarray(t, dtype=float)
@@ -127,8 +149,7 @@ def build_model(scene, t, poses, params=None, progress=None):
     report = progress or (lambda stage, done, total: None)
     timing = {}
     clock = time.perf_counter()
-    table = FeatureTable(scene)
-    features = FeatureCache(table)
+    table, features = scene_features(scene)
     n = len(t)
 
     pairs = detect_pairs(table, poses, scene.tolerances)
@@ -365,8 +386,7 @@ class IncrementalModeler:
     def __init__(self, scene, params=None):
         self.scene = scene
         self.params = params or ModelParams.for_scene(scene)
-        self.table = FeatureTable(scene)
-        self.features = FeatureCache(self.table)
+        self.table, self.features = scene_features(scene)
         self.t, self.poses, self.detected, self.frame_sets = [], [], [], []
         self.states = [FREE]
         self.costs = {}  # frame -> {state id: cost}
