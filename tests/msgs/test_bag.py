@@ -201,3 +201,30 @@ def test_cli_export_writes_the_logged_poses(tmp_path):
     records = bagio.read_bag(BUNDLED, ["/logged/peg/pose"])
     first = cv.pose_stamped_from_msg(deserialize_message(records[0][3], topics.logged_pose("peg").msg_class()))
     assert len(t) == 64 and t[0] == first[0] and (poses[0] == first[1]).all()
+
+
+V9_FIELDS = {"version", "storage_identifier", "duration", "starting_time", "message_count",
+             "topics_with_message_count", "compression_format", "compression_mode", "relative_file_paths",
+             "files", "custom_data", "ros_distro"}
+TOPIC_FIELDS = {"name", "type", "serialization_format", "offered_qos_profiles", "type_description_hash"}
+
+
+@pytest.mark.parametrize("writer", ["rosbags", "recorder"])
+def test_metadata_has_every_field_rosbag2_v9_requires(tmp_path, writer):
+    recs = small_records()
+    if writer == "rosbags":
+        bagio.write_bag(tmp_path / "m", recs, custom_data={"k": "v"})
+    else:
+        rec = bagio.Recorder(tmp_path / "m")
+        for topic, type_name, t, raw in recs:
+            rec.add_topic(topic, type_name)
+            rec.write(topic, t, raw)
+        rec.close()
+    meta = yaml.safe_load((tmp_path / "m" / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert V9_FIELDS <= set(meta) and meta["version"] == 9 and isinstance(meta["custom_data"], dict)
+    for row in meta["topics_with_message_count"]:
+        tm = row["topic_metadata"]
+        assert TOPIC_FIELDS <= set(tm) and tm["type_description_hash"].startswith("RIHS01_")
+        assert isinstance(tm["offered_qos_profiles"], list) and tm["offered_qos_profiles"][0]["history"] == "keep_last"
+    assert (tmp_path / "m" / meta["relative_file_paths"][0]).is_file()
+    assert meta["files"][0]["message_count"] == meta["message_count"] == len(recs)
