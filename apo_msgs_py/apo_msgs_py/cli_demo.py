@@ -21,7 +21,7 @@ from apo_contacts.errors import InputError
 from apo_msgs_py import bag as bagio
 from apo_msgs_py import convert as cv
 from apo_msgs_py import graph, launch, topics
-from apo_msgs_py.cli_launch import bundled_bag, play_proc
+from apo_msgs_py.cli_launch import add_param_option, bundled_bag, parse_params, play_proc
 
 FINAL_STATES = ("done", "refused", "stopped", "failed")
 PROGRESS_EVERY = 8  # observations between progress lines
@@ -35,6 +35,7 @@ def register(parser):
     parser.add_argument("--output", default=None, help="output folder to create (default ./apo-demo-<time>)")
     parser.add_argument("--no-executor", action="store_true", help="leave the executor out")
     parser.add_argument("--timeout", type=float, default=300.0, help="give up after this many seconds")
+    add_param_option(parser)
     parser.set_defaults(func=run)
 
 
@@ -137,10 +138,13 @@ def run(args):
     if out.exists():
         raise InputError(out, None, "exists already (not overwriting)")
     executor = False if args.no_executor else launch.has_module("apo_execution.executor_node")
-    procs = launch.graph_procs(use_sim_time=True, executor=executor) + [play_proc(bag, args.rate)]
+    params = parse_params(args.param)
+    procs = launch.graph_procs(use_sim_time=True, executor=executor, params=params) + [play_proc(bag, args.rate)]
     print(f"apo demo: replaying {bag} at rate {args.rate:g} through "
           f"{', '.join(p.name for p in procs[:-1])} (ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID', '0')})", flush=True)
-    if not executor:
+    if args.no_executor:
+        print("apo demo: executor left out (--no-executor): running without it", flush=True)
+    elif not executor:
         print("apo demo: no executor node (apo_execution.executor_node): running without it", flush=True)
     launcher = launch.Launcher(procs, echo=False, out=sys.stderr)
     with graph.tool_node("demo", use_sim_time=False) as node:

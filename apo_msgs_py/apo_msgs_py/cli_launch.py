@@ -22,7 +22,25 @@ def register(parser):
     parser.add_argument("--rate", type=float, default=1.0, help="replay rate for demo")
     parser.add_argument("--use-sim-time", action="store_true", help="graph: nodes follow /clock")
     parser.add_argument("--no-executor", action="store_true", help="leave the executor out")
+    add_param_option(parser)
     parser.set_defaults(func=run)
+
+
+def add_param_option(parser):
+    parser.add_argument("-p", "--param", action="append", default=[], metavar="NODE:NAME:=VALUE",
+                        help="a node parameter, e.g. path_modeler:sigma_m:=0.0005 (repeatable)")
+
+
+def parse_params(items):
+    """{node: {name: value text}} of NODE:NAME:=VALUE items (InputError naming a bad one)."""
+    out = {}
+    for item in items:
+        head, sep, value = item.partition(":=")
+        node, _, name = head.partition(":")
+        if not (sep and node and name):
+            raise InputError("--param", item, "expected NODE:NAME:=VALUE")
+        out.setdefault(node, {})[name] = value
+    return out
 
 
 def play_proc(bag, rate):
@@ -34,8 +52,11 @@ def play_proc(bag, rate):
 
 def run(args):
     sim = args.use_sim_time or args.what == "demo"
-    procs = launch.graph_procs(use_sim_time=sim, executor=False if args.no_executor else None)
-    if not any(p.name == "executor" for p in procs):
+    procs = launch.graph_procs(use_sim_time=sim, executor=False if args.no_executor else None,
+                               params=parse_params(args.param))
+    if args.no_executor:
+        print("[INFO] [launch]: executor left out (--no-executor)", flush=True)
+    elif not any(p.name == "executor" for p in procs):
         print("[WARNING] [launch]: no executor node installed (apo_execution.executor_node); "
               "launching without it", flush=True)
     if args.what == "demo":
