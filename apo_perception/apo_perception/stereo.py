@@ -14,6 +14,7 @@ from apo_perception.camera import transform_points
 BLOCK_SIZE = 7
 UNIQUENESS = 12
 SPECKLE_WINDOW, SPECKLE_RANGE = 80, 2
+SGBM_MIN_TEXTURE = 8.0  # mean |d/dx| (grey levels per pixel, 3x3 Sobel) below which SGBM output is dropped
 
 
 @dataclass(frozen=True)
@@ -84,6 +85,9 @@ class Matcher:
         disp = np.full(left.shape, np.nan, np.float32)
         part = raw.astype(np.float32) / 16.0
         part[raw <= (c.min_disparity - 1) * 16] = np.nan
+        if c.method == "sgbm":  # SGBM fills textureless areas by smoothness: drop them as BM does
+            gx = np.abs(cv2.Sobel(left[a:b, ca:cb], cv2.CV_32F, 1, 0, ksize=3))
+            part[cv2.boxFilter(gx, -1, (c.block_size, c.block_size)) < SGBM_MIN_TEXTURE] = np.nan
         disp[r0:r1, ca:cb] = part[r0 - a : r1 - a]
         return disp
 

@@ -42,7 +42,7 @@ LOCAL_STARTS = [(0, 0, -_A), (0, 0, _A), (_D, 0, 0), (-_D, 0, 0), (0, _D, 0), (0
 class TrackerConfig:
     """Tracker parameters (SI units)."""
 
-    stereo_method: str = "bm"
+    stereo_method: str = "sgbm"  # 3-way SGBM: far better on slanted walls than BM, and fits the budget
     max_corr_m: float = 0.0025
     icp_iterations: int = 15
     fixed_margin_m: float = 0.002  # fixed crops: footprint dilated by this

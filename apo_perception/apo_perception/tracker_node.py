@@ -34,7 +34,7 @@ def make_node():
                 from apo_perception.stereo_node import StereoMode
 
                 self.stereo = StereoMode(self, declare(self, "scene_file", "", "scene JSON (default: the scene topic)"),
-                                         declare(self, "stereo_method", "bm", "disparity: bm or sgbm"))
+                                         declare(self, "stereo_method", "sgbm", "disparity: sgbm (3-way) or bm"))
                 return
             for part in self.parts:
                 try:
