@@ -7,7 +7,17 @@
   <maintainer email="apo@example.org">APO engineers</maintainer>
   <license>Apache-2.0</license>
   <exec_depend>apo_contacts</exec_depend>
+  <exec_depend>apo_cspace</exec_depend>
+  <exec_depend>apo_msgs_py</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-opencv</exec_depend>
+  <exec_depend>python3-shapely</exec_depend>
+  <!-- open3d, pybullet, rosbags, mcap: pip (the project venv); no rosdep keys -->
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>apo_msgs_py</exec_depend>
   <test_depend>python3-pytest</test_depend>
