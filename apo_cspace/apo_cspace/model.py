@@ -172,7 +172,7 @@ def build_model(scene, t, poses, params=None, progress=None):
         for sid, a, b in seg.runs
     ]
     timing["segment_s"] = time.perf_counter() - clock - sum(timing.values())
-    _place_transitions(table, segments, t, poses, seg.outlier, params)
+    _place_transitions(table, features, segments, t, poses, seg.outlier)
     timing["intersect_s"] = time.perf_counter() - clock - sum(timing.values())
     corrected, path = _fit_segments(table, features, segments, t, poses, seg.outlier, params)
     timing["fit_s"] = time.perf_counter() - clock - sum(timing.values())
@@ -244,7 +244,7 @@ def _implied(table, contacts):
     return frozenset(out)
 
 
-def _place_transitions(table, segments, t, poses, outlier, params):
+def _place_transitions(table, features, segments, t, poses, outlier):
     """Compute each segment's start/end: the intersection with its neighbours' features.
 
     The intersection's free parameters come from the neighbouring frames of both segments;
@@ -261,7 +261,7 @@ def _place_transitions(table, segments, t, poses, outlier, params):
         a, b = segments[k], segments[k + 1]
         tau, qa, qb = _meeting(t, smooth[k], a, smooth[k + 1], b, table.m_radius)
         q, info = transition_point(table, a.feature, b.feature, qa[None], qb[None],
-                                   t_a=[tau], t_b=[tau], fit="mean")
+                                   t_a=[tau], t_b=[tau], fit="mean", cache=features)
         q = _unwrap_like(np.asarray(q, dtype=float).reshape(3), poses[a.last])
         a.end, b.start = q, q.copy()
         a.t_end, b.t_start = tau, tau

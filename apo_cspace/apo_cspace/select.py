@@ -110,7 +110,9 @@ def score_candidates(table, features, poses, pairs_per_pose, params, window=2):
             memo[key] = candidate_sets(key, table, params.max_contacts)
         for cs in memo[key]:
             by_set.setdefault(cs, set()).update(near)
-    by_set = {cs: sorted(idx) for cs, idx in by_set.items()}
+    # sorted: states get the same ids in every process (set order depends on string hashing,
+    # and ties in the Viterbi cost are broken by state id)
+    by_set = {cs: sorted(by_set[cs]) for cs in sorted(by_set, key=lambda cs: sorted(cs))}
     states, st, fi, cost, dist = [FREE], [], [], [], []
     for cs, idx in by_set.items():
         idx = np.asarray(idx, dtype=int)

@@ -75,23 +75,25 @@ class ThetaEdge(Feature):
         th = grid[order]
         th = np.where(np.arange(len(th)) >= len(grid) - 1 - start, th + 2 * np.pi, th)
         inside = ok[order]
-        out = []
         edges = np.flatnonzero(np.diff(inside.astype(int)))
-        for k in range(0, len(edges) - 1, 2):
-            lo = self._refine(th[edges[k]], th[edges[k] + 1])
-            hi = self._refine(th[edges[k + 1] + 1], th[edges[k + 1]])
-            out.append((lo, hi))
+        starts, ends = edges[0::2], edges[1::2]
+        n = min(len(starts), len(ends))
+        lo = self._refine(th[starts[:n]], th[starts[:n] + 1])
+        hi = self._refine(th[ends[:n] + 1], th[ends[:n]])
+        out = list(zip(lo.tolist(), hi.tolist(), strict=True))
         return [(lo - 2 * np.pi, hi - 2 * np.pi) if lo > np.pi else (lo, hi) for lo, hi in out]
 
     def _refine(self, outside, inside):
-        """The validity boundary between a theta outside and one inside (bisection)."""
+        """Validity boundaries between thetas outside and inside (bisection, all ends at once)."""
+        outside, inside = np.array(outside, dtype=float), np.array(inside, dtype=float)
+        if not len(inside):
+            return inside
         for _ in range(RANGE_STEPS):
             mid = 0.5 * (outside + inside)
-            if self.validity(np.array([[mid]]))[0] >= 0:
-                inside = mid
-            else:
-                outside = mid
-        return float(inside)
+            ok = self.validity(mid[:, None]) >= 0
+            inside = np.where(ok, mid, inside)
+            outside = np.where(ok, outside, mid)
+        return inside
 
     def determinant(self, theta):
         """Cramer's determinant D(theta) (N,): zero at a pole."""
