@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 import shapely
-from conftest import L_PEG, PEG_IN_HOLE, U_SLOT, make_table
+from contacts_support import L_PEG, PEG_IN_HOLE, U_SLOT, make_table
 from hypothesis import given, settings
 from hypothesis import strategies as st
 

@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 import pytest
-from conftest import PEG_IN_HOLE, make_table
+from contacts_support import PEG_IN_HOLE, make_table
 
 from apo_contacts.contacts import Contact
 from apo_contacts.detect import default_angle_slack, detect_contacts, detect_pairs, true_contacts
@@ -222,7 +222,7 @@ def test_chunked_equals_unchunked(hole, monkeypatch):
 
 
 def test_reflex_moving_vertex():
-    from conftest import L_PEG
+    from contacts_support import L_PEG
 
     from apo_contacts.collision import penetration_depth
 

@@ -5,7 +5,7 @@ import json
 
 import numpy as np
 import pytest
-from conftest import PEG_IN_HOLE
+from contacts_support import PEG_IN_HOLE
 
 from apo_contacts.errors import InputError
 from apo_contacts.scene import DEFAULT_TOLERANCES, load_scene

@@ -3,7 +3,7 @@
 import json
 
 import pytest
-from conftest import run_apo
+from graph_support import run_apo
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
 

@@ -64,7 +64,7 @@ def test_launcher_stops_everything_when_one_dies():
 
 
 def test_topic_and_node_tools_see_the_graph(started):
-    from conftest import BUNDLED, apo_argv, run_apo
+    from graph_support import BUNDLED, apo_argv, run_apo
 
     started.start(node("apo_perception.tracker_node"))
     started.start(apo_argv("bag", "play", BUNDLED, "--loop", "--rate", "2", "--topics", "/logged/peg/pose"))

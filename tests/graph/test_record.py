@@ -5,7 +5,7 @@ import time
 
 import pytest
 import yaml
-from conftest import BUNDLED, Collector, apo_argv, run_apo, spin_until
+from graph_support import BUNDLED, Collector, apo_argv, run_apo, spin_until
 from rclpy.serialization import deserialize_message
 
 from apo_msgs_py import bag as bagio

@@ -4,7 +4,7 @@ import json
 
 import numpy as np
 import pytest
-from conftest import BUNDLED, Collector, apo_argv, run_apo, spin_until
+from graph_support import BUNDLED, Collector, apo_argv, run_apo, spin_until
 from rclpy.serialization import deserialize_message
 
 from apo_contacts.detect import detect_contacts
@@ -28,7 +28,7 @@ def replay(rclpy_node, tmp_path_factory):
     got = Collector(rclpy_node, WATCHED)
     player = None
     try:
-        from conftest import Started
+        from graph_support import Started
 
         s = Started()
         player = s.start(apo_argv("bag", "play", BUNDLED, "--clock", "--rate", "8", "--wait-for-subscribers",
