@@ -30,7 +30,8 @@ from apo_cspace.segment import SegmentParams, segment
 from apo_cspace.select import FREE, SelectionParams, score_candidates
 
 PENETRATION_TOL = 1e-9  # m: a path sample deeper than this is pushed out onto the surface
-PUSH_BAND = 5e-4  # m: pairs this close are candidates for the contact a penetrating sample makes
+PUSH_BAND = 5e-4  # m: how far a penetrating sample may move onto the surface it touches
+TRANSITION_REACH = 0.005  # m: a transition point this far from both segments' fits is not believed
 VERTEX_CONTACT_EPS = 1e-7  # m: contacts that hold exactly at a c-space vertex
 PATH_SAMPLES_PER_INTERVAL = 2
 
@@ -263,6 +264,13 @@ def _place_transitions(table, features, segments, t, poses, outlier):
         q, info = transition_point(table, a.feature, b.feature, qa[None], qb[None],
                                    t_a=[tau], t_b=[tau], fit="mean", cache=features)
         q = _unwrap_like(np.asarray(q, dtype=float).reshape(3), poses[a.last])
+        mid = 0.5 * (qa + qb)
+        if float(config_distance(q[None], mid[None], table.m_radius)[0]) > TRANSITION_REACH:
+            # The two features meet nowhere near the data (a mislabelled segment near a
+            # degenerate contact): bridge on the next feature instead of following the
+            # intersection off to infinity. The path stays continuous and near the data.
+            q = _unwrap_like(nearest(b.feature, mid[None])[0], poses[a.last])
+            info = dict(info, method="bridged", note="features do not meet near the observations")
         a.end, b.start = q, q.copy()
         a.t_end, b.t_start = tau, tau
         a.transition_info = dict(info, t=tau)
@@ -346,7 +354,7 @@ def _push_out(table, features, state, q, tol=PENETRATION_TOL):
                 continue
             cand = nearest(feat, q[i : i + 1])
             d = float(config_distance(cand, q[i : i + 1], table.m_radius)[0])
-            if penetration_depth(table, cand)[0] <= tol and (best is None or d < best[0]):
+            if d <= PUSH_BAND and penetration_depth(table, cand)[0] <= tol and (best is None or d < best[0]):
                 best = (d, cand[0])
         if best is not None:
             q[i] = best[1]

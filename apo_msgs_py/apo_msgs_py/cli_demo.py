@@ -139,7 +139,7 @@ def run(args):
         raise InputError(out, None, "exists already (not overwriting)")
     executor = False if args.no_executor else launch.has_module("apo_execution.executor_node")
     params = parse_params(args.param)
-    procs = launch.graph_procs(use_sim_time=True, executor=executor, params=params) + [play_proc(bag, args.rate)]
+    procs = launch.graph_procs(use_sim_time=True, executor=executor, params=params) + [play_proc(bag, args.rate, watchers=1)]
     print(f"apo demo: replaying {bag} at rate {args.rate:g} through "
           f"{', '.join(p.name for p in procs[:-1])} (ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID', '0')})", flush=True)
     if args.no_executor:

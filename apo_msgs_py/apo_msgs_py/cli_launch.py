@@ -43,9 +43,12 @@ def parse_params(items):
     return out
 
 
-def play_proc(bag, rate):
+def play_proc(bag, rate, watchers=0):
+    """The bag player process; it starts once the graph (and ``watchers`` extra listeners of
+    ``/contacts``, such as apo demo's monitor) are subscribed, so no early pose is lost."""
     argv = [sys.executable, "-m", "apo_contacts.cli", "bag", "play", str(bag), "--clock", "--rate", str(rate),
-            "--wait-for-subscribers", "/logged/peg/pose", "/tracker/peg/pose", "/contacts", "/demo/end", "/scene:2",
+            "--wait-for-subscribers", "/logged/peg/pose", "/tracker/peg/pose", f"/contacts:{1 + watchers}",
+            "/demo/end", "/scene:2",
             "--delay", "0.5"]
     return launch.Proc("player", argv, may_exit=True)
 

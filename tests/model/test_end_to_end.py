@@ -83,3 +83,12 @@ def test_outlier_frame_gets_the_model_estimate():
     assert model.outlier[mid]
     assert np.hypot(*(model.corrected[mid, :2] - demo.true_poses[mid, :2])) < 0.002
     assert [s.state for s in model.segments] == [s.state for s in build_model(scene, demo.t, demo.observed).segments]
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_path_stays_near_the_demonstration(seed):
+    """No path sample strays from the motion (a transition followed off to a pole once did)."""
+    scene, demo = _demo("peg-in-hole", seed=seed)
+    model = build_model(scene, demo.t, demo.observed)
+    ref = np.stack([np.interp(model.path[:, 0], demo.t, demo.true_poses[:, k]) for k in range(3)], axis=1)
+    assert np.max(np.hypot(*(model.path[:, 1:3] - ref[:, :2]).T)) < 0.005
