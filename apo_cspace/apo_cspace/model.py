@@ -142,8 +142,12 @@ def scene_features(scene):
     return hit
 
 
-def build_model(scene, t, poses, params=None, progress=None):
-    """Model the observed compliant motion; returns a Model (to_json: formats.md model)."""
+def build_model(scene, t, poses, params=None, progress=None, candidates=None):
+    """Model the observed compliant motion; returns a Model (to_json: formats.md model).
+
+    ``candidates`` (select.Candidates of exactly these poses, as IncrementalModeler keeps
+    them) skips contact detection and scoring, which are most of the cost.
+    """
     t = np.asarray(t, dtype=float)
     poses = np.asarray(poses, dtype=float).reshape(-1, 3)
     params = params or ModelParams.for_scene(scene)
@@ -153,10 +157,13 @@ def build_model(scene, t, poses, params=None, progress=None):
     table, features = scene_features(scene)
     n = len(t)
 
-    pairs = detect_pairs(table, poses, scene.tolerances)
-    timing["detect_s"] = time.perf_counter() - clock
-    report("contacts", n, n)
-    cands = score_candidates(table, features, poses, pairs, params.selection, params.window)
+    if candidates is None:
+        pairs = detect_pairs(table, poses, scene.tolerances)
+        timing["detect_s"] = time.perf_counter() - clock
+        report("contacts", n, n)
+        cands = score_candidates(table, features, poses, pairs, params.selection, params.window)
+    else:
+        cands = candidates
     timing["select_s"] = time.perf_counter() - clock - sum(timing.values())
     report("selection", n, n)
     seg = segment(cands, n, params.segmentation)
@@ -402,7 +409,7 @@ class IncrementalModeler:
     def add(self, t, pose):
         from apo_contacts.contacts import reduce_contacts
         from apo_cspace.segment import cost_matrix, viterbi
-        from apo_cspace.select import Candidates, candidate_sets, score_set
+        from apo_cspace.select import candidate_sets, score_set
 
         if self.t and not t > self.t[-1]:
             raise ValueError(f"observation time {t} is not after {self.t[-1]}")
@@ -435,20 +442,31 @@ class IncrementalModeler:
                         row[sid] = float(cost[0])
                     else:
                         row.pop(sid, None)
-        entries = [(f, sid, c) for f, row in self.costs.items() for sid, c in row.items()]
-        fi, st, co = (np.array(v) for v in zip(*entries, strict=True))
-        cands = Candidates(self.states, st.astype(int), fi.astype(int), co, None)
+        cands = self._candidates()
         labels = viterbi(cost_matrix(cands, i + 1), self.params.segmentation)
         runs, start = [], 0
         for k in range(1, i + 2):
             if k == i + 1 or labels[k] != labels[start]:
-                state = _named_state(self.table, self.features, self.states[labels[start]], qq[start])[0]
+                state = _named_state(self.table, self.features, cands.states[labels[start]], qq[start])[0]
                 runs.append((state, start, k - 1))
                 start = k
         return FrameUpdate(i, self.detected[i], runs[-1][0], runs)
 
+    def _candidates(self):
+        """The scores so far as select.Candidates, states in the offline order (same ids, same ties)."""
+        from apo_cspace.select import Candidates, state_order
+
+        used = {sid for row in self.costs.values() for sid in row}  # as offline: only states scored somewhere
+        order = sorted(used, key=lambda k: state_order(self.states[k]))
+        new_id = {old: new for new, old in enumerate(order)}
+        entries = [(f, new_id[sid], c) for f, row in self.costs.items() for sid, c in row.items()]
+        fi, st, co = (np.array(v) for v in zip(*entries, strict=True))
+        return Candidates([self.states[k] for k in order], st.astype(int), fi.astype(int), co, None)
+
     def finish(self):
-        """The full model of everything added so far (identical to build_model)."""
+        """The full model of everything added so far: equal to build_model on the same poses,
+        from the scores already computed frame by frame."""
         if not self.t:
             raise ValueError("no observations")
-        return build_model(self.scene, np.asarray(self.t), np.asarray(self.poses), self.params)
+        return build_model(self.scene, np.asarray(self.t), np.asarray(self.poses), self.params,
+                           candidates=self._candidates())

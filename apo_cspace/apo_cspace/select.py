@@ -112,7 +112,7 @@ def score_candidates(table, features, poses, pairs_per_pose, params, window=2):
             by_set.setdefault(cs, set()).update(near)
     # sorted: states get the same ids in every process (set order depends on string hashing,
     # and ties in the Viterbi cost are broken by state id)
-    by_set = {cs: sorted(by_set[cs]) for cs in sorted(by_set, key=lambda cs: sorted(cs))}
+    by_set = {cs: sorted(by_set[cs]) for cs in sorted(by_set, key=state_order)}
     states, st, fi, cost, dist = [FREE], [], [], [], []
     for cs, idx in by_set.items():
         idx = np.asarray(idx, dtype=int)
@@ -126,6 +126,11 @@ def score_candidates(table, features, poses, pairs_per_pose, params, window=2):
         cost.append(c[keep])
         dist.append(d[keep])
     return Candidates(states, np.concatenate(st), np.concatenate(fi), np.concatenate(cost), np.concatenate(dist))
+
+
+def state_order(contacts):
+    """Sort key of contact sets: states are numbered in this order (free space first)."""
+    return sorted(contacts)
 
 
 def score_set(table, features, cs, poses, params):
