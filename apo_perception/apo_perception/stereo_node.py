@@ -9,6 +9,8 @@ import numpy as np
 
 from apo_perception.tracker import Tracker, TrackerConfig
 
+WAITING_PAIRS = 120  # stereo pairs kept while the scene, camera info or extrinsic prior are missing
+
 
 def _image(msg):
     data = np.frombuffer(bytes(msg.data), np.uint8).reshape(msg.height, msg.step)
@@ -33,7 +35,7 @@ class StereoMode:
             raise ParameterProblem(f"parameter stereo_method: {method!r} is not bm or sgbm")
         self.node, self.config, self.topics = node, TrackerConfig(stereo_method=method), topics
         self.scene = self.infos = None
-        self.infos, self.T_world_left, self.tracker, self.pending = {}, None, None, {}
+        self.infos, self.T_world_left, self.tracker, self.pending, self.waiting = {}, None, None, {}, []
         if scene_file:
             from apo_contacts.scene import load_scene
 
@@ -49,6 +51,7 @@ class StereoMode:
         ]
         self.quality_pub = publisher(node, topics.TRACKER_QUALITY)
         self.pose_pub = None
+        self._pose_publisher()
         node.get_logger().info(f"mode stereo: tracking {topics.STEREO_LEFT_IMAGE.name} + right ({method})")
 
     def on_scene(self, msg):
@@ -60,6 +63,14 @@ class StereoMode:
                 self.scene = scene_from_json(json.loads(msg.data), source="scene topic")
             except (ValueError, InputError) as e:
                 self.node.get_logger().error(f"scene topic: {e}")
+            self._pose_publisher()
+
+    def _pose_publisher(self):
+        """Create the pose publisher as soon as the part's name is known, before any image, so
+        listeners are matched by the time the first poses go out."""
+        if self.pose_pub is None and self.scene is not None:
+            t = self.topics.tracker_pose(self.scene.moving.name)
+            self.pose_pub = self.node.create_publisher(t.msg_class(), t.name, t.qos_profile())
 
     def on_tf(self, msg):
         from apo_perception.bagio import LEFT_FRAME, WORLD, matrix_from_quat
@@ -77,13 +88,19 @@ class StereoMode:
         del self.pending[stamp]
         for old in [k for k in self.pending if k < stamp]:
             del self.pending[old]
+        self.waiting.append((stamp, slot))
         if not self._ready():
+            # Latched inputs can arrive after the first images: keep the pairs (tracking starts
+            # from the scene's initial pose, so skipping the first frames would lose the track).
+            del self.waiting[:-WAITING_PAIRS]
             missing = [n for n, ok in (("scene", self.scene is not None), ("camera_info", len(self.infos) == 2),
                                        ("stereo/left/extrinsic_prior", self.T_world_left is not None)) if not ok]
-            self.node.get_logger().warn(f"stereo pair skipped: no {', '.join(missing)} yet", throttle_duration_sec=5.0)
+            self.node.get_logger().warn(f"stereo pairs queued: no {', '.join(missing)} yet", throttle_duration_sec=5.0)
             return
-        res = self.tracker.step(stamp, _image(slot["left"]), _image(slot["right"]))
-        self._publish(res, slot["left"].header.stamp)
+        for stamp, slot in self.waiting:
+            res = self.tracker.step(stamp, _image(slot["left"]), _image(slot["right"]))
+            self._publish(res, slot["left"].header.stamp)
+        self.waiting = []
 
     def _ready(self):
         if self.tracker is not None:
@@ -97,9 +114,7 @@ class StereoMode:
 
         rig = rig_from_camera_info(fields(self.infos["left"]), fields(self.infos["right"]), self.T_world_left)
         self.tracker = Tracker(self.scene, rig, self.config, initial_pose=self.scene.extra.get("initial_pose"))
-        self.pose_pub = self.node.create_publisher(
-            self.topics.tracker_pose(self.scene.moving.name).msg_class(), self.topics.tracker_pose(self.scene.moving.name).name,
-            self.topics.tracker_pose(self.scene.moving.name).qos_profile())
+        self._pose_publisher()
         return True
 
     def _publish(self, res, stamp):

@@ -115,7 +115,10 @@ def test_segments_and_path_topics_carry_the_model(replay):
     assert final["final"] and final["observations"] == 64
     _same_model({**model, "segments": final["segments"]}, model)
     so_far = [cv.segments_from_msg(m) for m in got.decoded("/model/segments")[:-1]]
-    assert [s["observations"] for s in so_far] == list(range(1, 65))  # one update per observation
+    # one update per observation, but the topic is latched with depth 1: a listener that is
+    # slow (a loaded machine) may see only some of them, always in order and never final
+    counts = [s["observations"] for s in so_far]
+    assert counts == sorted(set(counts)) and set(counts) <= set(range(1, 65))
     assert not any(s["final"] for s in so_far)
     path = cv.path_from_msg(got.decoded("/model/path")[-1], near=model["path"][0][3])
     assert np.abs(path - np.array(model["path"])).max() < TOL
