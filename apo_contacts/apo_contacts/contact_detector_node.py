@@ -10,9 +10,8 @@ The work is apo_contacts.detect.detect_contacts; this file only wires topics to 
 import time
 
 from apo_contacts.detect import detect_contacts
-from apo_contacts.errors import InputError
 from apo_contacts.features import FeatureTable
-from apo_contacts.scene import load_scene, scene_from_json
+from apo_contacts.scene import load_scene
 
 
 def make_node():
@@ -20,7 +19,7 @@ def make_node():
 
     from apo_msgs_py import convert as cv
     from apo_msgs_py import markers, topics
-    from apo_msgs_py.node_util import declare, publisher, subscribe
+    from apo_msgs_py.node_util import changed_scene, declare, publisher, subscribe
 
     class ContactDetector(Node):
         def __init__(self):
@@ -59,12 +58,8 @@ def make_node():
             self.pending.clear()
 
         def on_scene(self, msg):
-            try:
-                scene = scene_from_json(cv.json_from_msg(msg), source="topic scene")
-            except (cv.MappingError, InputError) as e:
-                self.get_logger().error(f"bad scene on `scene`: {e}")
-                return
-            if self.scene is None or scene.to_json() != self.scene.to_json():
+            scene = changed_scene(self, msg, self.scene)
+            if scene is not None:
                 self.get_logger().info(f"scene {scene.name!r}")
                 self.set_scene(scene)
 

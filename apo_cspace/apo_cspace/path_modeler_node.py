@@ -21,7 +21,7 @@ import numpy as np
 
 from apo_contacts.contacts import format_contact_set
 from apo_contacts.errors import InputError
-from apo_contacts.scene import load_scene, scene_from_json
+from apo_contacts.scene import load_scene
 from apo_cspace import model as core
 
 STEP_S = 0.005  # steady-clock check period of the end/quiet timers
@@ -33,7 +33,7 @@ def make_node():
 
     from apo_msgs_py import convert as cv
     from apo_msgs_py import markers, topics
-    from apo_msgs_py.node_util import declare, publisher, subscribe
+    from apo_msgs_py.node_util import changed_scene, declare, publisher, subscribe
 
     class PathModeler(Node):
         def __init__(self):
@@ -78,12 +78,8 @@ def make_node():
             self.pending.clear()
 
         def on_scene(self, msg):
-            try:
-                scene = scene_from_json(cv.json_from_msg(msg), source="topic scene")
-            except (cv.MappingError, InputError) as e:
-                self.get_logger().error(f"bad scene on `scene`: {e}")
-                return
-            if self.scene is None or scene.to_json() != self.scene.to_json():
+            scene = changed_scene(self, msg, self.scene)
+            if scene is not None:
                 self.set_scene(scene)
 
         def on_contacts(self, msg):

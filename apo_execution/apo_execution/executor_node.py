@@ -12,7 +12,7 @@ import numpy as np
 
 from apo_contacts.errors import InputError
 from apo_contacts.features import FeatureTable
-from apo_contacts.scene import load_scene, scene_from_json
+from apo_contacts.scene import load_scene
 from apo_execution.config import ExecConfig, Tolerances
 from apo_execution.execute import Execution
 from apo_execution.modelio import model_from_json, path_from_poses
@@ -27,7 +27,7 @@ def make_node():
 
     from apo_msgs_py import convert as cv
     from apo_msgs_py import topics
-    from apo_msgs_py.node_util import declare, publisher, subscribe
+    from apo_msgs_py.node_util import changed_scene, declare, publisher, subscribe
 
     class Executor(Node):
         def __init__(self):
@@ -77,12 +77,8 @@ def make_node():
                 self.on_path(msg)
 
         def on_scene(self, msg):
-            try:
-                scene = scene_from_json(cv.json_from_msg(msg), source="topic scene")
-            except (cv.MappingError, InputError) as e:
-                self.get_logger().error(f"bad scene on `scene`: {e}")
-                return
-            if self.scene is None or scene.to_json() != self.scene.to_json():
+            scene = changed_scene(self, msg, self.scene)
+            if scene is not None:
                 self.set_scene(scene)
 
         def on_model_json(self, msg):

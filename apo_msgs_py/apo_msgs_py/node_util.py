@@ -64,6 +64,23 @@ def publisher(node, topic):
                                  event_callbacks=PublisherEventCallbacks(incompatible_qos=incompatible))
 
 
+def changed_scene(node, msg, current):
+    """The scene of a ``scene`` message when it is valid and differs from ``current``, else None
+    (a bad scene is logged as an error naming the topic)."""
+    from apo_contacts.errors import InputError
+    from apo_contacts.scene import scene_from_json
+    from apo_msgs_py import convert as cv
+
+    try:
+        scene = scene_from_json(cv.json_from_msg(msg), source="topic scene")
+    except (cv.MappingError, InputError) as e:
+        node.get_logger().error(f"bad scene on `scene`: {e}")
+        return None
+    if current is not None and scene.to_json() == current.to_json():
+        return None
+    return scene
+
+
 def now_s(node):
     """The node clock in seconds (sim time when use_sim_time is set)."""
     return node.get_clock().now().nanoseconds * 1e-9
