@@ -30,8 +30,8 @@ def _apo(*args):
     return [sys.executable, "-m", "apo_contacts.cli", *map(str, args)]
 
 
-@pytest.mark.xfail(strict=False, reason="known gap (issue 4 note): since the graph integration the stereo node "
-                   "receives only every other image of a replayed bag here, so pairs never complete")
+@pytest.mark.xfail(strict=False, reason="known gap (issue 4 note), flaky: in some runs the stereo node sees only part "
+                   "of a replayed bag's image stream, so stereo pairs rarely complete")
 def test_stereo_mode_publishes_tracked_poses(short_bag):
     path, _, poses = short_bag
     node = _start([sys.executable, "-m", "apo_perception.tracker_node", "--ros-args", "-p", "mode:=stereo"])
