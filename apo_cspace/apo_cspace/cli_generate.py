@@ -7,10 +7,10 @@ import os
 from apo_contacts.errors import InputError
 from apo_contacts.features import FeatureTable
 from apo_contacts.scene import load_scene
+from apo_cspace.io import write_text
 from apo_cspace.synth import builtin_motion_path, builtin_names, builtin_scene_path, generate, load_motion
 from apo_cspace.synth.demo import SIGMA_THETA, SIGMA_XY
 from apo_cspace.synth.io import (
-    atomic_write,
     builtin_scene_names,
     motion_scene_name,
     save_observations_csv,
@@ -75,7 +75,7 @@ def run(args):
         outliers=args.outliers,
     )
     os.makedirs(args.out, exist_ok=True)
-    atomic_write(os.path.join(args.out, "scene.json"), json.dumps(scene.to_json(), indent=1) + "\n")
+    write_text(os.path.join(args.out, "scene.json"), json.dumps(scene.to_json(), indent=1) + "\n")
     save_observations_csv(demo, os.path.join(args.out, "observations.csv"))
     save_truth_json(demo, os.path.join(args.out, "truth.json"))
     print(f"{len(demo.t)} frames, {len(demo.true_segments)} segments, {demo.t[-1]:.2f} s -> {args.out}")

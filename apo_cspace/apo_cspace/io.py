@@ -83,13 +83,18 @@ def write_json(path, data):
     atomic_write(path, lambda f: (json.dump(data, f, indent=1), f.write("\n")))
 
 
-def atomic_write(path, writer, newline=None):
+def write_text(path, text):
+    """Write text atomically (see atomic_write)."""
+    atomic_write(path, lambda f: f.write(text), newline="\n")
+
+
+def atomic_write(path, writer, newline=None, binary=False):
     """Call writer(file) on a temp file next to path and rename it over path only on success."""
     folder = os.path.dirname(os.path.abspath(path))
     os.makedirs(folder, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=os.path.basename(path), dir=folder)
     try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline=newline) as f:
+        with (os.fdopen(fd, "wb") if binary else os.fdopen(fd, "w", encoding="utf-8", newline=newline)) as f:
             writer(f)
         os.replace(tmp, path)
     except BaseException:

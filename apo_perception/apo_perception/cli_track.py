@@ -1,11 +1,10 @@
 """``apo track``: a stereo bag -> the moving part's observation CSV (formats.md) + quality."""
 
-import os
 import sys
-import tempfile
 
 from apo_contacts.errors import InputError
 from apo_contacts.scene import load_scene
+from apo_cspace.io import write_text
 from apo_perception.track import track_bag
 from apo_perception.tracker import TrackerConfig
 
@@ -33,19 +32,6 @@ def csv_text(results):
     return "\n".join(lines) + "\n"
 
 
-def write_atomic(path, text):
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-", suffix=os.path.basename(path))
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def run(args):
     import warnings
 
@@ -61,7 +47,7 @@ def run(args):
             print(f"t={r.t:.3f} {pose} fitness={q.fitness:.3f} points={q.points} {q.source}", flush=True)
 
     results, bag = track_bag(args.bag, scene, config, on_frame=show)
-    write_atomic(args.output, csv_text(results))
+    write_text(args.output, csv_text(results))
     kept = sum(r.trusted for r in results)
     print(f"wrote {args.output}: {kept} of {len(results)} frames trusted")
     if bag.damage:

@@ -1,8 +1,6 @@
 """Bundled scenes/motions and writers of a Demo: observation CSV and ground-truth JSON."""
 
 import json
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -10,6 +8,7 @@ import numpy as np
 from apo_contacts.contacts import format_contact_set
 from apo_contacts.features import FeatureTable
 from apo_contacts.scene import load_scene
+from apo_cspace.io import write_text
 from apo_cspace.synth.motion import load_motion
 
 
@@ -52,20 +51,6 @@ def load_builtin(name):
     path = builtin_motion_path(name)
     scene = load_scene(builtin_scene_path(motion_scene_name(path) or name))
     return scene, load_motion(path, FeatureTable(scene))
-
-
-def atomic_write(path, text):
-    """Write text to path via a temp file in the same folder + os.replace."""
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-", suffix=os.path.basename(path))
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 def observations_csv(demo):
@@ -123,8 +108,8 @@ def truth_json(demo):
 
 
 def save_observations_csv(demo, path):
-    atomic_write(path, observations_csv(demo))
+    write_text(path, observations_csv(demo))
 
 
 def save_truth_json(demo, path):
-    atomic_write(path, json.dumps(truth_json(demo), indent=1) + "\n")
+    write_text(path, json.dumps(truth_json(demo), indent=1) + "\n")
