@@ -11,7 +11,7 @@ central differences).
 
 import numpy as np
 
-ITERATIONS = 6
+ITERATIONS = 4
 STEP = 1e-7  # finite-difference step in parameter units (m or rad)
 MAX_THETA_STEP = 0.05  # rad per iteration, keeps the iteration on its branch near poles
 

@@ -102,21 +102,30 @@ def score_candidates(table, features, poses, pairs_per_pose, params, window=2):
     poses = np.atleast_2d(poses)
     n = len(poses)
     by_set = {FREE: set(range(n))}
-    memo = {}  # the same detected pairs recur over many frames
+    memo = features.candidate_memo  # the same detected pairs recur over frames and logs
     for i, pairs in enumerate(pairs_per_pose):
         near = range(max(0, i - window), min(n, i + window + 1))
-        key = frozenset(pairs)
+        key = (frozenset(pairs), params.max_contacts)
         if key not in memo:
-            memo[key] = candidate_sets(key, table, params.max_contacts)
+            memo[key] = candidate_sets(key[0], table, params.max_contacts)
         for cs in memo[key]:
             by_set.setdefault(cs, set()).update(near)
     # sorted: states get the same ids in every process (set order depends on string hashing,
     # and ties in the Viterbi cost are broken by state id)
     by_set = {cs: sorted(by_set[cs]) for cs in sorted(by_set, key=state_order)}
+    projected = [(cs, np.asarray(idx, dtype=int), project_set(table, features, cs, poses[idx], params))
+                 for cs, idx in by_set.items()]
+    # one penetration call for every candidate projection (it is vectorized; per-set calls
+    # were most of the selection's cost)
+    q_all = np.concatenate([p[0][p[3]] for _, _, p in projected])
+    pen_all = penetration_depth(table, q_all) if len(q_all) else np.zeros(0)
     states, st, fi, cost, dist = [FREE], [], [], [], []
-    for cs, idx in by_set.items():
-        idx = np.asarray(idx, dtype=int)
-        keep, c, d = score_set(table, features, cs, poses[idx], params)
+    start = 0
+    for cs, idx, (q, d, viol, keep0, dim) in projected:
+        pen = np.full(len(q), np.inf)
+        pen[keep0] = pen_all[start : start + int(keep0.sum())]
+        start += int(keep0.sum())
+        keep, c = _costs(d, viol, pen, keep0, dim, params)
         if not np.any(keep):
             continue
         if cs not in states:
@@ -135,12 +144,22 @@ def state_order(contacts):
 
 def score_set(table, features, cs, poses, params):
     """Cost of explaining each pose (K, 3) by contact set cs -> (keep (K,), cost (K,), distance (K,))."""
+    q, d, viol, keep0, dim = project_set(table, features, cs, poses, params)
+    pen = np.full(len(q), np.inf)
+    if np.any(keep0):
+        pen[keep0] = penetration_depth(table, q[keep0])
+    keep, cost = _costs(d, viol, pen, keep0, dim, params)
+    return keep, cost, d
+
+
+def project_set(table, features, cs, poses, params):
+    """Projections of poses onto cs's feature -> (q, distance, validity violation, usable, dimension)."""
     k = len(poses)
     if cs:
         try:
             feat = features.get(cs)
         except InfeasibleContactSet:
-            return np.zeros(k, dtype=bool), np.full(k, np.inf), np.full(k, np.inf)
+            return np.zeros((k, 3)), np.full(k, np.inf), np.full(k, np.inf), np.zeros(k, dtype=bool), 0
         # Edges: the metric-nearest point (the in-slice one is far off near the class-3 pole).
         # Facets: the paper's in-slice projection, as the path fit uses (pathfit.py).
         q = nearest(feat, poses) if feat.dimension == 1 else feat.project(poses)
@@ -149,11 +168,11 @@ def score_set(table, features, cs, poses, params):
         dim = feat.dimension
     else:
         q, d, viol, dim = poses, np.zeros(k), np.zeros(k), 3
-    limit = params.reject * params.sigma
-    keep = np.all(np.isfinite(q), axis=1) & (viol < limit)
-    pen = np.full(k, np.inf)
-    if np.any(keep):
-        pen[keep] = penetration_depth(table, q[keep])
-    keep &= pen < limit
+    usable = np.all(np.isfinite(q), axis=1) & (viol < params.reject * params.sigma)
+    return q, d, viol, usable, dim
+
+
+def _costs(d, viol, pen, usable, dim, params):
+    keep = usable & (pen < params.reject * params.sigma)
     cost = np.where(keep, (d**2 + pen**2 + viol**2) / params.sigma**2 + params.kappa * dim, np.inf)
-    return keep, cost, d
+    return keep, cost

@@ -35,6 +35,7 @@ class FeatureCache:
     def __init__(self, table):
         self.table = table
         self._store = {}
+        self.candidate_memo = {}  # select.py: detected pairs -> candidate contact sets
 
     def get(self, contacts, near=None):
         """The Feature of ``contacts`` (raises InfeasibleContactSet like feature_for).
