@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from apo_contacts.errors import InputError
+from apo_msgs_py.bag import typestore
 from apo_perception.camera import camera_info_fields, rig_from_camera_info
 
 LEFT_IMAGE, RIGHT_IMAGE = "stereo/left/image_raw", "stereo/right/image_raw"
@@ -30,18 +31,6 @@ IMAGE, INFO = "sensor_msgs/msg/Image", "sensor_msgs/msg/CameraInfo"
 POSE, STRING = "geometry_msgs/msg/PoseStamped", "std_msgs/msg/String"
 CLOCK_T, TF_T = "rosgraph_msgs/msg/Clock", "tf2_msgs/msg/TFMessage"
 TRANSFORM = "geometry_msgs/msg/TransformStamped"
-
-_TS = None
-
-
-def typestore():
-    """rosbags typestore of ROS 2 Jazzy."""
-    global _TS
-    if _TS is None:
-        from rosbags.typesys import Stores, get_typestore
-
-        _TS = get_typestore(Stores.ROS2_JAZZY)
-    return _TS
 
 
 def gt_topic(part):

@@ -1,18 +1,14 @@
 """Small scenes and hand-made paths for the execution tests."""
 
+import json
+
 import numpy as np
 
 from apo_contacts.scene import scene_from_json
+from apo_cspace.synth import builtin_scene_path
 
-PEG_IN_HOLE = {
-    "name": "peg-in-hole",
-    "moving": {"name": "peg", "polygon": [[-0.01, 0.0], [0.01, 0.0], [0.01, 0.06], [-0.01, 0.06]]},
-    "fixed": [
-        {"name": "left", "polygon": [[-0.10, -0.05], [-0.0105, -0.05], [-0.0105, 0.0], [-0.10, 0.0]]},
-        {"name": "right", "polygon": [[0.0105, -0.05], [0.10, -0.05], [0.10, 0.0], [0.0105, 0.0]]},
-        {"name": "floor", "polygon": [[-0.10, -0.08], [0.10, -0.08], [0.10, -0.05], [-0.10, -0.05]]},
-    ],
-}
+with open(builtin_scene_path("peg-in-hole"), encoding="utf-8") as _f:
+    PEG_IN_HOLE = json.load(_f)  # the bundled scene, formats.md's example
 
 
 def scene(half_gap=0.0105, depth=0.02):
