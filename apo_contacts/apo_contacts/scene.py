@@ -5,14 +5,13 @@ names, finite numbers, fixed parts that do not overlap) and raises ``InputError`
 the file, the field and the problem.
 """
 
-import json
 import math
 from dataclasses import dataclass, field, fields
 
 import numpy as np
 import shapely
 
-from apo_contacts.errors import InputError
+from apo_contacts.errors import InputError, read_json
 
 # Default thresholds of the contact conditions (1)-(3), in metres / radians-ish (ee_angle
 # is the 1 + n1.n2 band, dimensionless). Users set them from their tracker's noise.
@@ -77,16 +76,7 @@ class Scene:
 
 def load_scene(path):
     """Read and validate a scene JSON file; raises InputError on any problem."""
-    try:
-        with open(path, encoding="utf-8") as f:
-            text = f.read()
-    except OSError as e:
-        raise InputError(path, None, f"cannot read scene file ({e.strerror})") from None
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as e:
-        raise InputError(path, f"line {e.lineno} column {e.colno}", f"malformed JSON ({e.msg})") from None
-    return scene_from_json(data, source=path)
+    return scene_from_json(read_json(path, "scene file"), source=path)
 
 
 def scene_from_json(data, source="<scene>"):

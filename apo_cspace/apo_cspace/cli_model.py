@@ -1,12 +1,11 @@
 """``apo model`` (observations -> model JSON) and ``apo plot`` (model -> PNG figures)."""
 
-import json
 import os
 import sys
 
 import numpy as np
 
-from apo_contacts.errors import InputError
+from apo_contacts.errors import InputError, read_json
 from apo_contacts.scene import load_scene
 from apo_cspace.io import read_observations, write_json
 
@@ -64,13 +63,7 @@ def run_plot(args):
     from apo_cspace.plot import plot_model
 
     scene = load_scene(args.scene)
-    try:
-        with open(args.model, encoding="utf-8") as f:
-            model = json.load(f)
-    except OSError as e:
-        raise InputError(args.model, None, f"cannot read model ({e.strerror})") from None
-    except json.JSONDecodeError as e:
-        raise InputError(args.model, f"line {e.lineno}", f"malformed JSON ({e.msg})") from None
+    model = read_json(args.model, "model")
     for key in ("observations", "segments", "path"):
         if not isinstance(model.get(key), list) or not model[key]:
             raise InputError(args.model, key, "missing or empty")

@@ -54,9 +54,9 @@ def run(args):
     if args.part in ("planner", "all"):
         out["planner"] = planner(args.plan_runs, args.plan_time_limit, args.plan_range, model_times)
     if args.output:
-        from apo_execution.jsonio import write_json_atomic
+        from apo_cspace.io import write_json
 
-        write_json_atomic(args.output, out)
+        write_json(args.output, out)
     return 0
 
 

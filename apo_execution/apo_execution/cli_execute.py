@@ -5,9 +5,9 @@ import os
 from apo_contacts.errors import InputError
 from apo_contacts.features import FeatureTable
 from apo_contacts.scene import load_scene
+from apo_cspace.io import write_json
 from apo_execution.config import ExecConfig
 from apo_execution.execute import execute
-from apo_execution.jsonio import write_json_atomic
 from apo_execution.modelio import load_model
 
 N_FRAMES = 6
@@ -43,7 +43,7 @@ def run(args):
         png = os.path.join(args.frames, "filmstrip.png")
         write_filmstrip(frames, png, f"{scene.name}: {'success' if result['success'] else 'failure'}")
         result["frames"] = png
-    write_json_atomic(args.output, result)
+    write_json(args.output, result)
     if result["refused"]:
         raise InputError(args.model, result["reason"].split(":")[0], "refused: " + result["reason"].split(": ", 1)[-1])
     status = "success" if result["success"] else ("jammed" if result["jammed"] else "failed")

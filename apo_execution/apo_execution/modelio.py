@@ -1,13 +1,12 @@
 """Reading the model JSON of formats.md into what the executor runs (strict, one-line errors)."""
 
-import json
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from apo_contacts.contacts import KINDS, Contact
-from apo_contacts.errors import InputError
+from apo_contacts.errors import InputError, read_json
 
 
 @dataclass(frozen=True)
@@ -43,14 +42,7 @@ class ExecPath:
 
 def load_model(path, table=None):
     """Read a model JSON file; ``table`` (FeatureTable) checks contact feature names."""
-    try:
-        with open(path, encoding="utf-8") as f:
-            data = json.load(f)
-    except OSError as e:
-        raise InputError(path, None, f"cannot read model file ({e.strerror})") from None
-    except json.JSONDecodeError as e:
-        raise InputError(path, f"line {e.lineno} column {e.colno}", f"malformed JSON ({e.msg})") from None
-    return model_from_json(data, str(path), table)
+    return model_from_json(read_json(path, "model file"), str(path), table)
 
 
 def model_from_json(data, source="<model>", table=None):

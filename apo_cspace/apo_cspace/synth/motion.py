@@ -33,14 +33,13 @@ configuration on the declared contacts' manifold (a stiff spring, frictionless
 contacts). Each leg starts exactly where the previous one ended.
 """
 
-import json
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from apo_contacts.contacts import KINDS, Contact, reduce_contacts
-from apo_contacts.errors import InputError
+from apo_contacts.errors import InputError, read_json
 
 COORDS = ("x", "y", "theta")
 # feature kinds each contact kind pairs: (moving, fixed)
@@ -88,14 +87,7 @@ class Motion:
 
 def load_motion(path, table):
     """Read and validate a motion JSON file against a scene's FeatureTable."""
-    try:
-        with open(path, encoding="utf-8") as f:
-            data = json.load(f)
-    except OSError as e:
-        raise InputError(path, None, f"cannot read motion file ({e.strerror})") from None
-    except json.JSONDecodeError as e:
-        raise InputError(path, f"line {e.lineno} column {e.colno}", f"malformed JSON ({e.msg})") from None
-    return motion_from_json(data, table, source=str(path))
+    return motion_from_json(read_json(path, "motion file"), table, source=str(path))
 
 
 def motion_from_json(data, table, source="<motion>"):
