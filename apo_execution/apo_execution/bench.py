@@ -119,7 +119,9 @@ def clearance_scene(clearance_m):
 
 
 def evaluate(scene, demo, sigma_xy):
-    """Run one demonstration the four ways; returns {method: record}, model time (s)."""
+    """Run one demonstration the four ways; returns {method: record, "about": the model's goal
+    against the true one and its final segment}, model time (s)."""
+    from apo_contacts.contacts import format_contact_set
     from apo_contacts.features import FeatureTable
     from apo_cspace.model import ModelParams, build_model
     from apo_execution.config import ExecConfig, Tolerances
@@ -138,7 +140,13 @@ def evaluate(scene, demo, sigma_xy):
     paths = {"model": model_from_json(model.to_json(), "model", table),
              "raw": path_from_poses(demo.t, demo.observed, "raw"),
              "savgol": path_from_poses(demo.t, savgol(demo.observed, SAVGOL_WINDOW, SAVGOL_ORDER), "savgol")}
-    out = {}
+    g = paths["model"].goal
+    last = model.segments[-1]
+    about = {"model_goal_vs_true": {"position_m": float(np.hypot(*(g[:2] - goal[:2]))),
+                                    "theta_rad": float(abs(g[2] - goal[2]))},
+             "final_segment": {"contacts": format_contact_set(last.state), "dimension": int(last.feature.dimension),
+                               "observations": [int(last.first), int(last.last)]}}
+    out = {"about": about}
     for method in METHODS:
         base = method.split("-")[0]
         mode = "hybrid" if method.endswith("hybrid") else "position"
@@ -196,6 +204,25 @@ def _summary(label, records):
     return table
 
 
+def _failure_line(label, seed, rec):
+    """One line naming a run the model failed, and whether its goal or the robot was off; or None."""
+    failed = [m for m in METHODS if m.startswith("model") and not rec[m]["success"]]
+    if not failed:
+        return None
+    why = []
+    for m in failed:
+        r = rec[m]
+        why.append(f"{m} " + ("refused" if r["refused"] else "jammed" if r["jammed"] else
+                              f"ended {r['final_error']['position_m'] * 1e3:.2f} mm off"))
+    a = rec["about"]
+    g, fs = a["model_goal_vs_true"], a["final_segment"]
+    line = (f"    failed: {label} seed {seed}: {', '.join(why)}; modeled goal {g['position_m'] * 1e3:.2f} mm, "
+            f"{math.degrees(g['theta_rad']):.2f} deg from the true one; final segment {fs['contacts']} "
+            f"(dim {fs['dimension']}, frames {fs['observations'][0]}-{fs['observations'][1]})")
+    print(line, flush=True)
+    return line
+
+
 def bundled(runs):
     """Every bundled demonstration at the generator's default noise, ``runs`` seeds each."""
     from apo_cspace.synth import builtin_names, generate, load_builtin
@@ -214,6 +241,8 @@ def bundled(runs):
             recs.append(rec)
         every += recs
         out[name] = {"summary": _summary(name, recs), "runs": recs}
+        for seed, rec in enumerate(recs):
+            _failure_line(name, seed, rec)
     out["all"] = _summary("all bundled", every)
     return out
 
@@ -239,6 +268,8 @@ def grid(runs):
             every += recs
             key = f"{clr:.1f}mm sigma {sxy * 1e3:.1f}mm {math.degrees(sth):.1f}deg"
             out[key] = {"summary": _summary(f"clearance {key}", recs), "runs": recs}
+            for seed, rec in enumerate(recs):
+                _failure_line(key, seed, rec)
     out["all"] = _summary("all generated", every)
     return out, model_times
 

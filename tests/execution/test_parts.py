@@ -73,6 +73,22 @@ def test_clearance_scene_moves_the_walls():
     assert right[:, 0].min() - left[:, 0].max() == pytest.approx(0.0202)
 
 
+def test_bench_failure_line_says_whether_the_model_goal_was_off():
+    from apo_execution.bench import METHODS, _failure_line
+
+    ok = {"success": True, "refused": False, "jammed": False, "final_error": {"position_m": 1e-5}}
+    off = {"success": False, "refused": False, "jammed": False, "final_error": {"position_m": 1.3e-3}}
+    rec = {m: ok for m in METHODS}
+    rec["about"] = {"model_goal_vs_true": {"position_m": 1.31e-3, "theta_rad": 0.0},
+                    "final_segment": {"contacts": "{ee:peg/e1|right/e3}", "dimension": 1, "observations": [59, 63]}}
+    assert _failure_line("cell", 4, rec) is None
+    rec["model"] = off
+    rec["raw"] = off  # a baseline's failure is not the model's
+    line = _failure_line("cell", 4, rec)
+    assert "model ended 1.30 mm off" in line and "modeled goal 1.31 mm" in line and "frames 59-63" in line
+    assert "model-hybrid" not in line and "raw" not in line
+
+
 def test_planner_finds_a_valid_path_through_a_wide_hole():
     pytest.importorskip("ompl")
     from apo_execution.plan import plan_insertion
