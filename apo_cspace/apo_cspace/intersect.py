@@ -16,6 +16,7 @@ import numpy as np
 from apo_contacts.contacts import format_contact_set, reduce_contacts
 from apo_cspace.features import InfeasibleContactSet, feature_for, nearest_branch
 from apo_cspace.features.base import as_poses, unwrap_to, wrap
+from apo_cspace.nearest import nearest_params
 from apo_cspace.numeric import config_distance
 
 AP_TOL = 1e-10  # m: alternating projection stops when the two projections are this close
@@ -66,7 +67,9 @@ def transition_point(
     cache : optional FeatureCache for the union feature.
     cross_check : also run the alternating projection next to the closed form (reported in info).
     fit : "kink" (one slope per side, shared value at the transition), "line" (one line in time
-        through both sides) or "mean" (average of the two sides' means).
+        through both sides), "mean" (average of the two sides' means) or "nearest" (the union
+        feature's point nearest to the mean of the given configurations: for estimates of the
+        transition itself rather than observations).
     window : observations per side used for the fit (the nearest ones); None uses all given.
 
     Returns
@@ -132,7 +135,7 @@ def fit_at_transition(ta, ya, tb, yb, t_star, fit="kink"):
     ya, yb = np.atleast_2d(ya), np.atleast_2d(yb)
     y = np.concatenate([ya, yb])
     dt = np.concatenate([ta, tb]) - t_star
-    if fit == "mean":
+    if fit in ("mean", "nearest"):
         return 0.5 * (ya.mean(axis=0) + yb.mean(axis=0)) if len(ya) and len(yb) else y.mean(axis=0)
     if fit == "kink" and len(ya) >= 2 and len(yb) >= 2:
         side = np.r_[np.ones(len(ya)), np.zeros(len(yb))]
@@ -162,7 +165,10 @@ def _on_feature(feat, ta, obs_a, tb, obs_b, t_star, q_ref, fit):
         return feat.project(q_ref)[0]
     if feat.dimension == 3:
         return q_ref
-    u = fit_at_transition(ta, feat.params(obs_a), tb, feat.params(obs_b), t_star, fit)
+    if fit == "nearest":  # edges: the metric-nearest parameter (theta alone is poor near a pole)
+        u = (nearest_params(feat, q_ref[None]) if feat.dimension == 1 else feat.params(q_ref[None]))[0]
+    else:
+        u = fit_at_transition(ta, feat.params(obs_a), tb, feat.params(obs_b), t_star, fit)
     if feat.dimension == 1:
         u = _clamp_to_valid(feat, u)
     q = feat.point(u[None, :])[0]
@@ -177,6 +183,8 @@ def _clamp_to_valid(feat, u):
     (typically where the edge ends at a vertex); the true transition lies inside it.
     """
     x = float(u[0])
+    if feat.margin_on(feat.point(u[None, :]))[0] >= 0:  # inside: no need for the intervals
+        return u
     best, best_d = x, np.inf
     periodic = feat.param_names == ("theta",)
     for lo, hi in feat.valid_intervals():

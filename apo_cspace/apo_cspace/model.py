@@ -25,7 +25,7 @@ from apo_cspace.features import FeatureCache, InfeasibleContactSet
 from apo_cspace.intersect import transition_point
 from apo_cspace.nearest import nearest
 from apo_cspace.numeric import config_distance
-from apo_cspace.pathfit import fit_on_feature
+from apo_cspace.pathfit import fit_chain, fit_on_feature
 from apo_cspace.segment import SegmentParams, segment
 from apo_cspace.select import FREE, SelectionParams, score_candidates
 
@@ -255,21 +255,31 @@ def _implied(table, contacts):
 def _place_transitions(table, features, segments, t, poses, outlier):
     """Compute each segment's start/end: the intersection with its neighbours' features.
 
-    The intersection's free parameters come from the neighbouring frames of both segments;
-    we hand intersect.transition_point each segment's own smooth fit at those frames (an
-    unpinned curve on its feature) rather than the raw observations, whose noise would
-    otherwise go straight into the path's pinned end points.
+    Each segment is first fitted alone (a smooth curve on its feature, ends free) to find
+    when two neighbours meet (_meeting). The curves of all segments are then fitted again
+    as one chain in configuration space, each ending where the next begins (pathfit.fit_chain),
+    so a transition is placed by the frames of both of its segments, a short segment next to
+    a long one mostly by the long one, instead of by two extrapolations. The chain's joint
+    point is finally moved to the nearest configuration on the union feature (intersect).
     """
-    smooth = []
+    smooth, terms, idxs = [], [], []
     for s in segments:
         idx = np.array([i for i in range(s.first, s.last + 1) if not outlier[i]] or [s.first])
         curve = fit_on_feature(s.feature, t[idx], poses[idx], t[s.first], t[s.last])
         smooth.append(curve(t[s.first : s.last + 1])[0])
+        terms.append(curve.terms)
+        idxs.append(idx)
+    meet = []
     for k in range(len(segments) - 1):
         a, b = segments[k], segments[k + 1]
-        tau, qa, qb = _meeting(t, smooth[k], a, smooth[k + 1], b, table.m_radius)
-        q, info = transition_point(table, a.feature, b.feature, qa[None], qb[None],
-                                   t_a=[tau], t_b=[tau], fit="mean", cache=features)
+        meet.append(_meeting(t, smooth[k], a, smooth[k + 1], b, table.m_radius))
+    ends = _chain_ends(segments, t, poses, idxs, terms, [m[0] for m in meet])
+    for k in range(len(segments) - 1):
+        a, b = segments[k], segments[k + 1]
+        tau, qa, qb = meet[k]
+        q0 = _unwrap_like(ends[k + 1], poses[a.last])
+        q, info = transition_point(table, a.feature, b.feature, q0[None], q0[None],
+                                   t_a=[tau], t_b=[tau], fit="nearest", cache=features)
         q = _unwrap_like(np.asarray(q, dtype=float).reshape(3), poses[a.last])
         mid = 0.5 * (qa + qb)
         if float(config_distance(q[None], mid[None], table.m_radius)[0]) > TRANSITION_REACH:
@@ -281,6 +291,25 @@ def _place_transitions(table, features, segments, t, poses, outlier):
         a.end, b.start = q, q.copy()
         a.t_end, b.t_start = tau, tau
         a.transition_info = dict(info, t=tau)
+
+
+def _chain_ends(segments, t, poses, idxs, terms, taus):
+    """Joint end points (K + 1, 3) of the segments' curves in configuration space (fit_chain).
+
+    A vertex segment does not move: both its ends are the vertex.
+    """
+    poses = poses.copy()
+    poses[:, 2] = np.unwrap(poses[:, 2])  # one theta branch along the whole chain
+    bounds = [t[segments[0].first], *taus, t[segments[-1].last]]
+    fixed, pieces = {}, []
+    for k, (s, idx) in enumerate(zip(segments, idxs, strict=True)):
+        if s.feature.dimension == 0:
+            v = _unwrap_like(s.feature.project(poses[idx[:1]])[0], poses[idx[0]])
+            fixed[k] = fixed[k + 1] = v
+            pieces.append((np.zeros(0), np.zeros((0, 3)), bounds[k], bounds[k + 1], [0, 0, 0]))
+        else:
+            pieces.append((t[idx], poses[idx], bounds[k], bounds[k + 1], terms[k]))
+    return fit_chain(pieces, fixed)
 
 
 def _meeting(t, qa_s, a, qb_s, b, rho, steps=41):

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from apo_cspace.pathfit import fit_pinned
+from apo_cspace.pathfit import fit_chain, fit_pinned
 from apo_cspace.segment import SegmentParams, viterbi
 
 
@@ -29,6 +29,45 @@ def test_fit_without_pins_follows_a_line():
 def test_fit_with_no_interior_points_joins_the_pins():
     curve = fit_pinned(np.zeros(0), np.zeros((0, 2)), 0.0, 2.0, start=[0.0, 1.0], end=[2.0, 3.0])
     np.testing.assert_allclose(curve(1.0), [[1.0, 2.0]])
+
+
+def test_an_ease_in_cubic_needs_two_bubble_terms():
+    # a person starting from rest: u = tau^2 (2 - tau), exact with the hats and two bubbles
+    t = np.linspace(0, 1, 12)
+    u = (t**2 * (2 - t))[:, None]
+    curve = fit_pinned(t, u, 0.0, 1.0)
+    np.testing.assert_allclose(curve(t), u, atol=1e-9)
+    assert curve.terms == [2]
+
+
+def test_chain_shares_the_joint_between_a_short_and_a_long_piece():
+    # a corner at t = 1 between two straight pieces: the chain recovers the corner exactly
+    # from both pieces even when the short one has only two observations
+    ta, tb = np.linspace(0, 0.9, 10), np.array([1.1, 1.2])
+    ua, ub = (2 * ta)[:, None], (2 - (tb - 1))[:, None]
+    ends = fit_chain([(ta, ua, 0.0, 1.0, [0]), (tb, ub, 1.0, 1.3, [0])])
+    np.testing.assert_allclose(ends[:, 0], [0.0, 2.0, 1.7], atol=1e-12)
+
+
+def test_chain_joint_is_weighted_by_the_data_of_both_pieces():
+    rng = np.random.default_rng(3)
+    errors = []
+    for _ in range(200):
+        ta, tb = np.linspace(0, 0.95, 20), np.linspace(1.05, 1.35, 4)
+        ua = (2 * ta + rng.normal(0, 0.1, 20))[:, None]
+        ub = (2 - (tb - 1) + rng.normal(0, 0.1, 4))[:, None]
+        joint = fit_chain([(ta, ua, 0.0, 1.0, [0]), (tb, ub, 1.0, 1.4, [0])])[1, 0]
+        short_alone = fit_pinned(tb, ub, 1.0, 1.4)(1.0)[0, 0]
+        errors.append((joint - 2.0, short_alone - 2.0))
+    rms = np.sqrt(np.mean(np.square(errors), axis=0))
+    assert rms[0] < 0.5 * rms[1]
+
+
+def test_chain_keeps_fixed_end_points():
+    t = np.linspace(0.1, 0.9, 5)
+    ends = fit_chain([(t, np.c_[t, t], 0.0, 1.0, [0, 0]), (np.zeros(0), np.zeros((0, 2)), 1.0, 2.0, [0, 0])],
+                     fixed={1: [1.0, 1.0], 2: [1.0, 1.0]})
+    np.testing.assert_allclose(ends, [[0, 0], [1, 1], [1, 1]], atol=1e-12)
 
 
 def test_viterbi_ignores_single_frame_flicker_and_keeps_real_changes():
