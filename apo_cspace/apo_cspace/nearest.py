@@ -26,6 +26,8 @@ def nearest_params(feature, q, iterations=ITERATIONS):
     w = np.array([1.0, 1.0, feature.table.m_radius])
     names = tuple(feature.param_names)
     limit = np.array([MAX_THETA_STEP if n == "theta" else np.inf for n in names])
+    if d == 1 and hasattr(feature, "point_and_tangent"):
+        return _nearest_on_curve(feature, q, u, w, limit[0], iterations)
     for _ in range(iterations):
         f = feature.point(u)
         r = (f - q) * w
@@ -45,6 +47,23 @@ def nearest_params(feature, q, iterations=ITERATIONS):
         if np.max(np.abs(np.where(ok[:, None], delta, 0.0))) < 1e-10:
             break
     return u
+
+
+def _nearest_on_curve(feature, q, u, w, limit, iterations):
+    """nearest_params for a 1-D feature with an analytic tangent: scalar Gauss-Newton steps."""
+    u = u[:, 0].copy()
+    for _ in range(iterations):
+        f, df = feature.point_and_tangent(u[:, None])
+        r = (f - q) * w
+        r[:, 2] = _wrap(f[:, 2] - q[:, 2]) * w[2]
+        jw = df * w
+        delta = -np.sum(jw * r, axis=1) / (np.sum(jw * jw, axis=1) + 1e-12)
+        delta = np.clip(delta, -limit, limit)
+        delta = np.where(np.isfinite(delta), delta, 0.0)
+        u += delta
+        if np.max(np.abs(delta)) < 1e-10:
+            break
+    return u[:, None]
 
 
 def nearest(feature, q):

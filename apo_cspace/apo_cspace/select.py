@@ -164,7 +164,7 @@ def project_set(table, features, cs, poses, params):
         # Facets: the paper's in-slice projection, as the path fit uses (pathfit.py).
         q = nearest(feat, poses) if feat.dimension == 1 else feat.project(poses)
         d = config_distance(q, poses, table.m_radius)
-        viol = np.maximum(0.0, -feat.validity(q))
+        viol = np.maximum(0.0, -feat.margin_on(q))  # q lies on the feature: no second projection
         dim = feat.dimension
     else:
         q, d, viol, dim = poses, np.zeros(k), np.zeros(k), 3

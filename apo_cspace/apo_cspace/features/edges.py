@@ -53,6 +53,29 @@ class ThetaEdge(Feature):
         t, _ = solve_pair(self._rows_n, self._rows_k, theta)
         return np.column_stack([t, theta])
 
+    def point_and_tangent(self, u):
+        """Configurations q (N, 3) at parameters u (N, 1) and their derivatives dq/dtheta (N, 3).
+
+        From n(theta) T = d(theta): n T' = d' - n' T, solved with the same 2x2 matrix.
+        """
+        theta = np.asarray(u, dtype=float).reshape(-1)
+        tr = trig(theta)
+        dtr = np.stack([np.zeros_like(theta), -tr[:, 2], tr[:, 1]], axis=1)  # d/dtheta [1, cos, sin]
+        n = np.einsum("nj,rjk->nrk", tr, self._rows_n)
+        d = tr @ self._rows_k.T
+        dn = np.einsum("nj,rjk->nrk", dtr, self._rows_n)
+        dd = dtr @ self._rows_k.T
+        det = n[:, 0, 0] * n[:, 1, 1] - n[:, 0, 1] * n[:, 1, 0]
+        det = np.where(np.abs(det) < DET_FLOOR, np.where(det < 0, -DET_FLOOR, DET_FLOOR), det)
+
+        def solve(b):
+            return np.stack([(b[:, 0] * n[:, 1, 1] - b[:, 1] * n[:, 0, 1]) / det,
+                             (n[:, 0, 0] * b[:, 1] - n[:, 1, 0] * b[:, 0]) / det], axis=1)
+
+        t = solve(d)
+        dt = solve(dd - np.einsum("nrk,nk->nr", dn, t))
+        return np.column_stack([t, theta]), np.column_stack([dt, np.ones_like(theta)])
+
     def valid_intervals(self):
         """Theta intervals [(lo, hi), ...] where validity >= 0, ends refined by bisection.
 
@@ -139,6 +162,11 @@ class FixedThetaLine(Feature):
         out = self.point(self.params(q))
         out[:, 2] = unwrap_to(out[:, 2], q[:, 2])
         return out
+
+    def point_and_tangent(self, u):
+        """Configurations q (N, 3) at parameters u (N, 1) and dq/dp (N, 3), constant on a line."""
+        q = self.point(u)
+        return q, np.repeat(np.r_[self._e, 0.0][None, :], len(q), axis=0)
 
     def valid_intervals(self):
         """The p interval [(lo, hi)] where validity >= 0 (every perimeter parameter is linear in p), or []."""
