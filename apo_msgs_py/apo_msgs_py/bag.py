@@ -71,12 +71,14 @@ def qos_dict(profile_name, depth=None):
 
 
 def topic_qos(topic_name):
-    """The registry's QoS dict for a topic (stream QoS for topics the registry does not know)."""
+    """The QoS dict the project's recorders offer on a topic: the registry's profile (stream
+    for topics it does not know), offered reliable, as ``apo bag play`` replays it, so that
+    ``ros2 bag play`` also serves readers that ask for reliable images."""
     t = topics.lookup(topic_name)
-    return qos_dict(t.qos if t else topics.STREAM)
+    return {**qos_dict(t.qos if t else topics.STREAM), "reliability": "reliable"}
 
 
-def _rosbags_qos(d):
+def rosbags_qos(d):
     from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 
     return Qos(QosHistory[d["history"].upper()], int(d["depth"]), QosReliability[d["reliability"].upper()],
@@ -118,7 +120,7 @@ def write_bag(path, records, custom_data=None, overwrite=False):
             for topic, type_name, t_ns, raw in records:
                 if topic not in conns:
                     conns[topic] = w.add_connection(topic, type_name, typestore=typestore(),
-                                                    offered_qos_profiles=[_rosbags_qos(topic_qos(topic))])
+                                                    offered_qos_profiles=[rosbags_qos(topic_qos(topic))])
                 w.write(conns[topic], int(t_ns), raw)
         if path.exists():
             shutil.rmtree(path)

@@ -111,7 +111,7 @@ def run_play(args):
         stop = lambda: not graph.ok()  # noqa: E731
         if args.wait_for_subscribers is not None:
             wanted = parse_wanted(args.wait_for_subscribers, player.topic_names)
-            missing = wait_for_subscribers(node, wanted, args.wait_timeout, stop)
+            missing = wait_for_subscribers(node, wanted, args.wait_timeout, stop, own=player.pubs)
             if missing:
                 print(f"apo bag play: no subscriber on {', '.join(missing)} after {args.wait_timeout} s; "
                       "playing anyway", file=sys.stderr, flush=True)

@@ -40,15 +40,15 @@ def declare(node, name, default, description, read_only=True):
         raise ParameterProblem(f"parameter {name}: {value!r} is not a {type(default).__name__}") from None
 
 
-def subscribe(node, topic, callback, raw=False):
-    """Subscription with the registry's type and QoS; incompatible QoS is logged as an error."""
+def subscribe(node, topic, callback, raw=False, qos=None):
+    """Subscription with the registry's type and QoS (or ``qos``); incompatible QoS is logged as an error."""
     from rclpy.event_handler import SubscriptionEventCallbacks
 
     def incompatible(event):
         node.get_logger().error(f"incompatible QoS on {topic.name}: publisher offers a policy this "
                                 f"{topic.qos} subscriber cannot accept (policy id {event.last_policy_kind})")
 
-    return node.create_subscription(topic.msg_class(), topic.name, callback, topic.qos_profile(), raw=raw,
+    return node.create_subscription(topic.msg_class(), topic.name, callback, qos or topic.qos_profile(), raw=raw,
                                     event_callbacks=SubscriptionEventCallbacks(incompatible_qos=incompatible))
 
 

@@ -9,13 +9,19 @@ CLOCK_HZ_DEFAULT = 100.0
 
 
 class Player:
-    """Publishes a bag's messages from ``node`` with their recorded QoS.
+    """Publishes a bag's messages from ``node`` with their recorded QoS, offered reliable.
+
+    A reliable writer serves best-effort and reliable readers alike, so a replay is never the
+    lossy link (a reader that asks for best effort still gets best effort). Recorded
+    best-effort images replayed best effort lose one image of most stereo pairs through Fast
+    DDS's shared-memory segment (see ``apo_perception.tracker_node``).
 
     topic_names : subset to play (None: all); clock_hz : publish /clock (0: never), also
     stamped with each message's log time just before it goes out.
     """
 
     def __init__(self, node, path, topic_names=None, rate=1.0, clock_hz=0.0, log=print):
+        from rclpy.qos import ReliabilityPolicy
         from rosgraph_msgs.msg import Clock
 
         if not rate > 0:
@@ -40,6 +46,7 @@ class Player:
                 raise bagio.BagError(path, f"topic {t.name}: unknown message type {t.type!r}") from None
             qos = bagio.rclpy_qos(t.qos[0]) if t.qos else topics.lookup(t.name).qos_profile() if topics.lookup(
                 t.name) else topics.qos_profile(topics.STREAM)
+            qos.reliability = ReliabilityPolicy.RELIABLE
             self.pubs[t.name] = node.create_publisher(cls, t.name, qos)
         self.clock_pub = node.create_publisher(Clock, "/clock", topics.qos_profile(topics.CLOCK)) if clock_hz else None
         self._clock_msg = Clock
@@ -79,15 +86,25 @@ class Player:
         return n
 
 
-def wait_for_subscribers(node, wanted, timeout_s, stop=lambda: False):
-    """Wait until each topic has its number of subscribers on the graph.
+def wait_for_subscribers(node, wanted, timeout_s, stop=lambda: False, own=None):
+    """Wait until each topic has its number of subscribers.
 
-    wanted : {topic: minimum count}; returns the topics still short after ``timeout_s``.
+    wanted : {topic: minimum count}; own : {topic: publisher} of this process, counted by
+    their DDS matches (the graph can list a reader before this writer has matched it, and
+    what is published in between never reaches it); other topics are counted on the graph.
+    Returns the topics still short after ``timeout_s``.
     """
+    own = own or {}
+
+    def count(name):
+        graph_count = node.count_subscribers(name)
+        pub = own.get(name) or own.get(name.lstrip("/"))
+        return min(graph_count, pub.get_subscription_count()) if pub is not None else graph_count
+
     end = time.monotonic() + timeout_s
     missing = list(wanted)
     while missing and time.monotonic() < end and not stop():
-        missing = [n for n, k in wanted.items() if node.count_subscribers(n) < k]
+        missing = [n for n, k in wanted.items() if count(n) < k]
         if missing:
             time.sleep(0.02)
     return missing

@@ -81,6 +81,8 @@ STEREO_LEFT_IMAGE = _t("stereo/left/image_raw", "sensor_msgs/msg/Image", SENSOR,
 STEREO_RIGHT_IMAGE = _t("stereo/right/image_raw", "sensor_msgs/msg/Image", SENSOR, "right camera image")
 STEREO_LEFT_INFO = _t("stereo/left/camera_info", "sensor_msgs/msg/CameraInfo", SENSOR, "left calibration")
 STEREO_RIGHT_INFO = _t("stereo/right/camera_info", "sensor_msgs/msg/CameraInfo", SENSOR, "right calibration")
+STEREO_EXTRINSIC_PRIOR = _t("stereo/left/extrinsic_prior", "geometry_msgs/msg/TransformStamped", LATCHED,
+                            "prior pose of the left optical frame in world (the tracker refines it)")
 TRACKER_QUALITY = _t("tracker/quality", "diagnostic_msgs/msg/DiagnosticArray", STREAM,
                      "tracker quality per frame (fitness, rmse, points, trusted)")
 SCENE = _t("scene", "std_msgs/msg/String", LATCHED, "the scene JSON of formats.md")
@@ -126,7 +128,8 @@ def tracker_pose(part):
     return _pose_topic("tracker", part, "tracker output")
 
 
-FIXED = (STEREO_LEFT_IMAGE, STEREO_RIGHT_IMAGE, STEREO_LEFT_INFO, STEREO_RIGHT_INFO, TRACKER_QUALITY,
+FIXED = (STEREO_LEFT_IMAGE, STEREO_RIGHT_IMAGE, STEREO_LEFT_INFO, STEREO_RIGHT_INFO, STEREO_EXTRINSIC_PRIOR,
+         TRACKER_QUALITY,
          SCENE, CONTACTS, CONTACTS_MARKERS, MODEL_MARKERS, MODEL_PATH, MODEL_SEGMENTS, MODEL_JSON,
          GROUND_TRUTH_CONTACTS, DEMO_END, GANTRY_TRAJECTORY, GANTRY_JOINT_STATES, EXECUTOR_STATUS, EXECUTOR_STOP, CLOCK_TOPIC)
 

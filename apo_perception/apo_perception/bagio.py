@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from apo_contacts.errors import InputError
-from apo_msgs_py.bag import typestore
+from apo_msgs_py.bag import rosbags_qos, topic_qos, typestore
 from apo_perception.camera import camera_info_fields, rig_from_camera_info
 
 LEFT_IMAGE, RIGHT_IMAGE = "stereo/left/image_raw", "stereo/right/image_raw"
@@ -150,25 +150,6 @@ def tf_msg(t, transforms):
 
 # ---- writing ---------------------------------------------------------------------------------
 
-_QOS = {  # (reliability, durability, depth) per topic kind, as apo_msgs_py.topics profiles
-    "sensor": ("BEST_EFFORT", "VOLATILE", 5),
-    "stream": ("RELIABLE", "VOLATILE", 100),
-    "latched": ("RELIABLE", "TRANSIENT_LOCAL", 1),
-}
-
-
-def _qos(kind):
-    from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
-
-    rel, dur, depth = _QOS[kind]
-    z = QosTime(0, 0)
-    return Qos(QosHistory.KEEP_LAST, depth, QosReliability[rel], QosDurability[dur], z, z, QosLiveliness.AUTOMATIC, z, False)
-
-
-_KIND = {LEFT_IMAGE: "sensor", RIGHT_IMAGE: "sensor", LEFT_INFO: "sensor", RIGHT_INFO: "sensor", SCENE: "latched",
-         TF_STATIC: "latched", EXTRINSIC: "latched", CLOCK: "sensor"}
-
-
 class StereoBagWriter:
     """Writes a stereo bag into a temporary folder; ``close()`` renames it into place."""
 
@@ -189,8 +170,8 @@ class StereoBagWriter:
 
     def write(self, topic, type_name, t, msg):
         if topic not in self.conns:
-            kind = _KIND.get(topic, "stream")
-            self.conns[topic] = self.writer.add_connection(topic, type_name, typestore=typestore(), offered_qos_profiles=[_qos(kind)])
+            qos = rosbags_qos(topic_qos(topic))
+            self.conns[topic] = self.writer.add_connection(topic, type_name, typestore=typestore(), offered_qos_profiles=[qos])
         ns = int(round(t * 1e9))
         self.writer.write(self.conns[topic], ns, typestore().serialize_cdr(msg, type_name))
 

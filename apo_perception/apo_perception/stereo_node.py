@@ -24,15 +24,18 @@ def _image(msg):
 class StereoMode:
     """Subscriptions, pairing of left/right by stamp, and publishing for one tracker node."""
 
-    def __init__(self, node, scene_file, method):
-        from geometry_msgs.msg import TransformStamped
-        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    def __init__(self, node, scene_file, method, image_reliability="reliable"):
+        from rclpy.qos import ReliabilityPolicy
 
         from apo_msgs_py import topics
         from apo_msgs_py.node_util import ParameterProblem, publisher, subscribe
 
         if method not in ("bm", "sgbm"):
             raise ParameterProblem(f"parameter stereo_method: {method!r} is not bm or sgbm")
+        if image_reliability not in ("reliable", "best_effort"):
+            raise ParameterProblem(f"parameter image_reliability: {image_reliability!r} is not reliable or best_effort")
+        sensor = topics.qos_profile(topics.SENSOR)
+        sensor.reliability = ReliabilityPolicy[image_reliability.upper()]
         self.node, self.config, self.topics = node, TrackerConfig(stereo_method=method), topics
         self.scene = self.infos = None
         self.infos, self.T_world_left, self.tracker, self.pending, self.waiting = {}, None, None, {}, []
@@ -40,19 +43,19 @@ class StereoMode:
             from apo_contacts.scene import load_scene
 
             self.scene = load_scene(scene_file)
-        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self.subs = [
             subscribe(node, topics.SCENE, self.on_scene),
-            subscribe(node, topics.STEREO_LEFT_INFO, lambda m: self.infos.setdefault("left", m)),
-            subscribe(node, topics.STEREO_RIGHT_INFO, lambda m: self.infos.setdefault("right", m)),
-            subscribe(node, topics.STEREO_LEFT_IMAGE, lambda m: self.on_image("left", m)),
-            subscribe(node, topics.STEREO_RIGHT_IMAGE, lambda m: self.on_image("right", m)),
-            node.create_subscription(TransformStamped, "stereo/left/extrinsic_prior", self.on_tf, latched),
+            subscribe(node, topics.STEREO_LEFT_INFO, lambda m: self.infos.setdefault("left", m), qos=sensor),
+            subscribe(node, topics.STEREO_RIGHT_INFO, lambda m: self.infos.setdefault("right", m), qos=sensor),
+            subscribe(node, topics.STEREO_LEFT_IMAGE, lambda m: self.on_image("left", m), qos=sensor),
+            subscribe(node, topics.STEREO_RIGHT_IMAGE, lambda m: self.on_image("right", m), qos=sensor),
+            subscribe(node, topics.STEREO_EXTRINSIC_PRIOR, self.on_tf),
         ]
         self.quality_pub = publisher(node, topics.TRACKER_QUALITY)
         self.pose_pub = None
         self._pose_publisher()
-        node.get_logger().info(f"mode stereo: tracking {topics.STEREO_LEFT_IMAGE.name} + right ({method})")
+        node.get_logger().info(f"mode stereo: tracking {topics.STEREO_LEFT_IMAGE.name} + right ({method}, "
+                               f"{image_reliability})")
 
     def on_scene(self, msg):
         if self.scene is None:
@@ -94,7 +97,7 @@ class StereoMode:
             # from the scene's initial pose, so skipping the first frames would lose the track).
             del self.waiting[:-WAITING_PAIRS]
             missing = [n for n, ok in (("scene", self.scene is not None), ("camera_info", len(self.infos) == 2),
-                                       ("stereo/left/extrinsic_prior", self.T_world_left is not None)) if not ok]
+                                       (self.topics.STEREO_EXTRINSIC_PRIOR.name, self.T_world_left is not None)) if not ok]
             self.node.get_logger().warn(f"stereo pairs queued: no {', '.join(missing)} yet", throttle_duration_sec=5.0)
             return
         for stamp, slot in self.waiting:

@@ -11,6 +11,9 @@ Modes (parameter ``mode``):
   ``stereo/left/extrinsic_prior``) with
   ``apo_perception.tracker``; publishes trusted poses of the moving part on
   ``tracker/<part>/pose`` and every frame's quality on ``tracker/quality``.
+  The images are requested reliable by default (parameter ``image_reliability``): a
+  left/right pair of 300 kB images published back to back overruns Fast DDS's default
+  512 kB shared-memory segment, and a best-effort reader then loses one image of most pairs.
 """
 
 MODES = ("logged", "stereo")
@@ -34,7 +37,10 @@ def make_node():
                 from apo_perception.stereo_node import StereoMode
 
                 self.stereo = StereoMode(self, declare(self, "scene_file", "", "scene JSON (default: the scene topic)"),
-                                         declare(self, "stereo_method", "sgbm", "disparity: sgbm (3-way) or bm"))
+                                         declare(self, "stereo_method", "sgbm", "disparity: sgbm (3-way) or bm"),
+                                         declare(self, "image_reliability", "reliable",
+                                                 "QoS reliability requested for the stereo images and camera_info: "
+                                                 "reliable, or best_effort for a camera that offers only that"))
                 return
             for part in self.parts:
                 try:

@@ -111,3 +111,32 @@ class Collector:
 
         cls = topics.lookup(name).msg_class()
         return [deserialize_message(raw, cls) for raw in self.msgs[name]]
+
+    def wait_matched(self, node, names, timeout=TIMEOUT_S):
+        """Spin until each named subscription has matched a publisher (DDS reader-side match).
+
+        The graph view (``count_publishers``) can list a writer before this reader has matched
+        it; messages published in between never reach a volatile reader.
+        """
+        subs = dict(zip(self.msgs, self.subs, strict=True))
+        ok = spin_until(node, lambda: all(subs[n].get_publisher_count() > 0 for n in names), timeout)
+        assert ok, "no publisher matched on " + ", ".join(n for n in names if subs[n].get_publisher_count() == 0)
+
+    def drain(self, node, quiet_s=0.3):
+        """Take what is still queued: spin until nothing arrived for ``quiet_s``.
+
+        ``spin_once`` runs one callback at a time, so a condition met by one topic can leave
+        other topics' messages queued in their readers.
+        """
+        last, count = time.monotonic(), -1
+        while time.monotonic() - last < quiet_s:
+            n = sum(map(len, self.msgs.values()))
+            if n != count:
+                last, count = time.monotonic(), n
+            rclpy_spin_once(node, 0.02)
+
+
+def rclpy_spin_once(node, timeout_s):
+    import rclpy
+
+    rclpy.spin_once(node, timeout_sec=timeout_s)

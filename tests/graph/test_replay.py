@@ -26,6 +26,7 @@ def replay(rclpy_node, tmp_path_factory):
     procs = launch.graph_procs(use_sim_time=True, executor=False)
     launcher = launch.Launcher(procs, echo=False).start()
     got = Collector(rclpy_node, WATCHED)
+    got.wait_matched(rclpy_node, [n for n in WATCHED if n != "/clock"])  # /clock: the player's, started below
     player = None
     try:
         from graph_support import Started
@@ -42,6 +43,7 @@ def replay(rclpy_node, tmp_path_factory):
 
         done = spin_until(rclpy_node, finished) and all(got.msgs[n] for n in outputs)
         play_out = player.communicate(timeout=60)[0]
+        got.drain(rclpy_node)
         assert done, "no model/json from the graph:\n" + "\n".join(sum((p.lines for p in procs), []))
         assert player.returncode == 0, play_out
         yield got, procs, tmp_path_factory.mktemp("offline")

@@ -5,8 +5,6 @@ import signal
 import subprocess
 import sys
 
-import pytest
-
 ENV = dict(os.environ, ROS_DOMAIN_ID=str(200 + os.getpid() % 30), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
 
 
@@ -30,15 +28,14 @@ def _apo(*args):
     return [sys.executable, "-m", "apo_contacts.cli", *map(str, args)]
 
 
-@pytest.mark.xfail(strict=False, reason="known gap (issue 4 note), flaky: in some runs the stereo node sees only part "
-                   "of a replayed bag's image stream, so stereo pairs rarely complete")
 def test_stereo_mode_publishes_tracked_poses(short_bag):
     path, _, poses = short_bag
     node = _start([sys.executable, "-m", "apo_perception.tracker_node", "--ros-args", "-p", "mode:=stereo"])
     echo = _start(_apo("topic", "echo", "tracker/peg/pose", "-n", 2, "--timeout", 150))
     try:
         play = subprocess.run(
-            _apo("bag", "play", path, "-r", 0.25, "--wait-for-subscribers", "stereo/left/image_raw", "--wait-timeout", 60),
+            _apo("bag", "play", path, "-r", 0.25, "--wait-for-subscribers", "stereo/left/image_raw", "stereo/right/image_raw",
+                 "stereo/left/camera_info", "stereo/right/camera_info", "--wait-timeout", 60),
             capture_output=True, text=True, env=ENV, timeout=200,
         )
         assert play.returncode == 0, play.stdout + play.stderr
