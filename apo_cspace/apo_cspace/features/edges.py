@@ -5,7 +5,7 @@ import numpy as np
 from apo_cspace.features.base import Feature, as_poses, trig, unwrap_to
 
 RANGE_GRID = 2881  # theta samples on [-pi, pi] when searching a theta-edge's valid intervals (0.125 deg)
-RANGE_STEPS = 50  # bisection steps refining each interval end
+RANGE_STEPS = 32  # bisection steps refining each interval end (grid step / 2^32 ~ 5e-13 rad)
 
 # Cramer's determinant below this is a pole of a class-3 edge (moving edge parallel to the
 # fixed edge): the solution runs off to infinity there, clamping keeps it finite and far.
@@ -101,8 +101,8 @@ class ThetaEdge(Feature):
         edges = np.flatnonzero(np.diff(inside.astype(int)))
         starts, ends = edges[0::2], edges[1::2]
         n = min(len(starts), len(ends))
-        lo = self._refine(th[starts[:n]], th[starts[:n] + 1])
-        hi = self._refine(th[ends[:n] + 1], th[ends[:n]])
+        both = self._refine(np.r_[th[starts[:n]], th[ends[:n] + 1]], np.r_[th[starts[:n] + 1], th[ends[:n]]])
+        lo, hi = both[:n], both[n:]
         out = list(zip(lo.tolist(), hi.tolist(), strict=True))
         return [(lo - 2 * np.pi, hi - 2 * np.pi) if lo > np.pi else (lo, hi) for lo, hi in out]
 

@@ -25,6 +25,7 @@ CONSISTENT_TOL = 1e-9  # m: a row residual below this is satisfied
 VALID_SLACK = 1e-9  # m: a solution this far outside its validity range still counts
 ANGLE_TOL = 1e-9  # rad: two ee contacts agree on theta
 GRID = 721  # theta samples on [-pi, pi] for bracketing roots (0.5 degree)
+APPLY_PAD = 2  # grid steps kept around the contacts' common applicability range
 # Row normals and offsets are trig polynomials of degree <= 2 in theta, so "zero at every
 # theta" is decided exactly on a few distinct samples.
 PROBE = np.linspace(-np.pi, np.pi, 10)[:-1] + 0.1234
@@ -177,6 +178,13 @@ def _along_edge(table, contacts, geoms, rows_n, rows_k, owner, base, grid):
     live = np.max(np.abs(hg), axis=0) > CONSISTENT_TOL
     if not np.any(live):  # every extra row is implied by the pair: still an edge
         return ThetaEdge(table, contacts, geoms, bn, bk, _edge_kind(geoms, owner, base))
+    # A vertex must lie where every contact applies (_best rejects the others), so roots are
+    # only searched there: fewer brackets, and no double-root search far from any solution.
+    applies = _applicable(geoms, grid, APPLY_PAD * (grid[1] - grid[0]))
+    if not np.any(applies):
+        raise InfeasibleContactSet(f"{_name(contacts)}: overdetermined or outside the validity range "
+                                   "(the contacts never apply at one theta)")
+    grid, hg, tg = grid[applies], hg[applies], tg[applies]
     r = int(np.flatnonzero(live)[0])
 
     def f(th):
@@ -191,10 +199,20 @@ def _along_edge(table, contacts, geoms, rows_n, rows_k, owner, base, grid):
     if not cand:
         cand = _numeric_candidates(table, contacts, grid, hg, tg)
     if not cand:
-        raise InfeasibleContactSet(f"{_name(contacts)}: overdetermined, no configuration satisfies every contact")
+        raise InfeasibleContactSet(f"{_name(contacts)}: overdetermined or outside the validity range, no "
+                                   "configuration satisfies every contact where they all apply")
     cand = _dedupe(np.array(cand))
     margin = Vertex(table, contacts, geoms, cand).margin_on(cand)
     return _best(contacts, [(Vertex(table, contacts, geoms, q[None, :]), float(m)) for q, m in zip(cand, margin, strict=True)])
+
+
+def _applicable(geoms, theta, pad):
+    """(N,) bool: theta within pad (rad) of every contact's applicability interval."""
+    ok = np.ones(len(theta), dtype=bool)
+    for g in geoms:
+        if g.centre is not None:
+            ok &= np.abs(wrap(theta - g.centre)) <= g.half + pad
+    return ok
 
 
 def _numeric_candidates(table, contacts, grid, hg, tg):
