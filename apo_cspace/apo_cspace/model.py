@@ -451,7 +451,7 @@ class IncrementalModeler:
         pairs = detect_pairs(self.table, pose[None], self.scene.tolerances)[0]
         self.detected.append(reduce_contacts(pairs, self.table))
         w = self.params.window
-        sets = candidate_sets(pairs, self.table, self.params.selection.max_contacts)
+        sets = candidate_sets(pairs, self.table, self.params.selection.max_contacts, self.features.reduce_memo)
         self.frame_sets.append({FREE})
         for j in range(max(0, i - w), i):
             self.frame_sets[i] |= self._own_sets[j]

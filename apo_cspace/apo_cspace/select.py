@@ -56,23 +56,32 @@ class Candidates:
     distance: np.ndarray  # (K,) projection distance (m)
 
 
-def candidate_sets(pairs, table, max_contacts=3):
+def candidate_sets(pairs, table, max_contacts=3, memo=None):
     """Distinct reduced contact sets from subsets (size 1..max_contacts) of detected pairs.
 
     Subsets that only restate an ee or vv contact (two ve of one moving edge's ends on one
     fixed edge, a vertex on two adjacent edges, ...) are left out: they define the same
-    feature, and the reduced contact set names it by its ee or vv contact.
+    feature, and the reduced contact set names it by its ee or vv contact. ``memo`` (a dict)
+    keeps each combination's verdict: neighbouring frames detect mostly the same pairs.
     """
     pairs = sorted(set(pairs))
+    memo = {} if memo is None else memo
     out = set()
     for k in range(1, min(max_contacts, len(pairs)) + 1):
         for combo in combinations(pairs, k):
-            if any(restates_ee_or_vv(a, b, table) for a, b in combinations(combo, 2)):
-                continue
-            reduced = reduce_contacts(combo, table)
-            if len(reduced) == k:  # a subset that reduces is the same as a smaller one
-                out.add(reduced)
+            if combo not in memo:
+                memo[combo] = _candidate(combo, table)
+            if memo[combo] is not None:
+                out.add(memo[combo])
     return out
+
+
+def _candidate(combo, table):
+    """The reduced set of one combination of pairs, or None when it restates or reduces."""
+    if any(restates_ee_or_vv(a, b, table) for a, b in combinations(combo, 2)):
+        return None
+    reduced = reduce_contacts(combo, table)
+    return reduced if len(reduced) == len(combo) else None  # one that reduces is a smaller one
 
 
 def restates_ee_or_vv(a, b, table):
@@ -107,7 +116,7 @@ def score_candidates(table, features, poses, pairs_per_pose, params, window=2):
         near = range(max(0, i - window), min(n, i + window + 1))
         key = (frozenset(pairs), params.max_contacts)
         if key not in memo:
-            memo[key] = candidate_sets(key[0], table, params.max_contacts)
+            memo[key] = candidate_sets(key[0], table, params.max_contacts, features.reduce_memo)
         for cs in memo[key]:
             by_set.setdefault(cs, set()).update(near)
     # sorted: states get the same ids in every process (set order depends on string hashing,

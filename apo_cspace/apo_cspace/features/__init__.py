@@ -13,6 +13,7 @@ from apo_cspace.features.edges import FixedThetaLine, ThetaEdge
 from apo_cspace.features.facets import Facet
 from apo_cspace.features.factory import feature_for
 from apo_cspace.features.free import FreeSpace
+from apo_cspace.features.geometry import contact_geometry
 from apo_cspace.features.vertex import Vertex
 
 __all__ = [
@@ -35,7 +36,22 @@ class FeatureCache:
     def __init__(self, table):
         self.table = table
         self._store = {}
+        self._geometry = {}  # Contact -> ContactGeometry (or its InfeasibleContactSet)
         self.candidate_memo = {}  # select.py: detected pairs -> candidate contact sets
+        self.reduce_memo = {}  # select.py: combination of pairs -> reduced set, or None
+
+    def geometry(self, contact):
+        """contact_geometry of one contact, computed once per cache (raises like it)."""
+        hit = self._geometry.get(contact)
+        if hit is None:
+            try:
+                hit = contact_geometry(self.table, contact)
+            except InfeasibleContactSet as e:
+                hit = e
+            self._geometry[contact] = hit
+        if isinstance(hit, InfeasibleContactSet):
+            raise hit
+        return hit
 
     def get(self, contacts, near=None):
         """The Feature of ``contacts`` (raises InfeasibleContactSet like feature_for).
@@ -46,7 +62,7 @@ class FeatureCache:
         hit = self._store.get(key)
         if hit is None:
             try:
-                hit = feature_for(self.table, key)
+                hit = feature_for(self.table, key, self.geometry)
             except InfeasibleContactSet as e:
                 hit = e
             self._store[key] = hit

@@ -32,12 +32,17 @@ PROBE = np.linspace(-np.pi, np.pi, 10)[:-1] + 0.1234
 _EDGE_KINDS = {("ve", "ve"): "edge-class1", ("ev", "ev"): "edge-class2", ("ev", "ve"): "edge-class3"}
 
 
-def feature_for(table, contacts):
-    """The Feature of a contact set (iterable of Contact); InfeasibleContactSet if there is none."""
+def feature_for(table, contacts, geometry=None):
+    """The Feature of a contact set (iterable of Contact); InfeasibleContactSet if there is none.
+
+    ``geometry`` (optional) is a callable Contact -> ContactGeometry, e.g. a memoised
+    contact_geometry shared by the features of one scene.
+    """
     contacts = frozenset(contacts)
     if not contacts:
         return FreeSpace(table)
-    geoms = [contact_geometry(table, c) for c in sorted(contacts)]
+    geometry = geometry or (lambda c: contact_geometry(table, c))
+    geoms = [geometry(c) for c in sorted(contacts)]
     rows_n = np.concatenate([g.rows_n for g in geoms])
     rows_k = np.concatenate([g.rows_k for g in geoms])
     owner = [k for k, g in enumerate(geoms) for _ in range(len(g.rows_k))]
