@@ -26,6 +26,7 @@ from apo_msgs_py.cli_launch import add_param_option, bundled_bag, parse_params, 
 FINAL_STATES = ("done", "refused", "stopped", "failed")
 PROGRESS_EVERY = 8  # observations between progress lines
 MAX_STATE_LINES = 12
+MATCH_TIMEOUT_S = 60.0  # node start-up (imports) on a loaded 2-core machine takes several seconds
 
 
 def register(parser):
@@ -49,12 +50,16 @@ class Monitor:
         self.last_pose_rx = self.model_rx = None
         self.states = []
         sub = node.create_subscription
-        sub(topics.CONTACTS.msg_class(), "/contacts", self.on_contacts, topics.CONTACTS.qos_profile())
+        self.contacts_sub = sub(topics.CONTACTS.msg_class(), "/contacts", self.on_contacts, topics.CONTACTS.qos_profile())
         sub(topics.MODEL_SEGMENTS.msg_class(), "/model/segments", self.on_segments, topics.MODEL_SEGMENTS.qos_profile())
         sub(topics.MODEL_JSON.msg_class(), "/model/json", self.on_model, topics.MODEL_JSON.qos_profile())
         sub(topics.EXECUTOR_STATUS.msg_class(), "/executor/status", self.on_status, topics.EXECUTOR_STATUS.qos_profile())
         pose = topics.logged_pose("peg")
         sub(pose.msg_class(), "/" + pose.name, self.on_pose, pose.qos_profile())
+
+    def matched(self):
+        """True once the monitor's contact-set reader has matched a publisher."""
+        return self.contacts_sub.get_publisher_count() > 0
 
     def say(self, text):
         self.out(f"[{time.monotonic() - self.t0:6.2f} s] {text}")
@@ -139,9 +144,9 @@ def run(args):
         raise InputError(out, None, "exists already (not overwriting)")
     executor = False if args.no_executor else launch.has_module("apo_execution.executor_node")
     params = parse_params(args.param)
-    procs = launch.graph_procs(use_sim_time=True, executor=executor, params=params) + [play_proc(bag, args.rate, watchers=1)]
+    procs = launch.graph_procs(use_sim_time=True, executor=executor, params=params)
     print(f"apo demo: replaying {bag} at rate {args.rate:g} through "
-          f"{', '.join(p.name for p in procs[:-1])} (ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID', '0')})", flush=True)
+          f"{', '.join(p.name for p in procs)} (ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID', '0')})", flush=True)
     if args.no_executor:
         print("apo demo: executor left out (--no-executor): running without it", flush=True)
     elif not executor:
@@ -151,6 +156,10 @@ def run(args):
         mon = Monitor(node, lambda s: print(s, flush=True))
         launcher.start()
         try:
+            # the player waits for the nodes' subscriptions; the monitor's own reader must have
+            # matched the contact detector too, or it misses the first contact sets
+            graph.spin_for(node, MATCH_TIMEOUT_S, until=lambda: mon.matched() or not launcher.poll())
+            launcher.add(play_proc(bag, args.rate, watchers=1))
             def finished():
                 if not launcher.poll():
                     return True
@@ -173,7 +182,7 @@ def run(args):
               "model after last pose ms": f"{1e3 * (mon.model_rx - mon.last_pose_rx):.1f}" if mon.last_pose_rx else "n/a",
               "replay wall s": f"{(max(lat) - min(lat)) * 1e-3:.3f}" if lat else "n/a"}
     lines = summary_lines(bag, mon, scene_json.get("name", "?"), timing)
-    _write_outputs(out, bag, scene_json, mon, lines, procs)
+    _write_outputs(out, bag, scene_json, mon, lines, launcher.procs)
     print("\n".join(lines), flush=True)
     print(f"apo demo: wrote {out}/ (model.json, observations.csv, scene.json, pictures, summary.txt, logs/)")
     return 0

@@ -82,17 +82,24 @@ class Launcher:
             print(text, file=self.out, flush=True)
 
     def start(self):
-        counts = {}
         for p in self.procs:
-            counts[p.name] = counts.get(p.name, 0) + 1
-            p.label = f"{p.name}-{counts[p.name]}"
-            p.popen = subprocess.Popen(p.argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                                       bufsize=1, start_new_session=True, env=self.env)
-            self.log(f"[INFO] [launch]: process started with pid [{p.popen.pid}]: {p.label}")
-            th = threading.Thread(target=self._pump, args=(p,), daemon=True)
-            th.start()
-            self._threads.append(th)
+            self._spawn(p)
         return self
+
+    def add(self, proc):
+        """Start one more process under this launcher (e.g. a player once listeners are matched)."""
+        self.procs.append(proc)
+        self._spawn(proc)
+        return proc
+
+    def _spawn(self, p):
+        p.label = f"{p.name}-{sum(q.name == p.name for q in self.procs[: self.procs.index(p) + 1])}"
+        p.popen = subprocess.Popen(p.argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                                   bufsize=1, start_new_session=True, env=self.env)
+        self.log(f"[INFO] [launch]: process started with pid [{p.popen.pid}]: {p.label}")
+        th = threading.Thread(target=self._pump, args=(p,), daemon=True)
+        th.start()
+        self._threads.append(th)
 
     def _pump(self, p):
         for line in p.popen.stdout:
