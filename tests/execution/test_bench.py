@@ -1,0 +1,96 @@
+"""Execution bench design: independent noise per cell, Wilson intervals, run plan, tables."""
+
+import math
+
+import numpy as np
+import pytest
+
+from apo_execution import bench
+
+
+@pytest.mark.parametrize("k, n, lo, hi", [
+    (0, 10, 0.0, 0.2775),  # textbook values of the Wilson score interval
+    (10, 10, 0.7225, 1.0),
+    (5, 10, 0.2366, 0.7634),
+    (1, 2, 0.0945, 0.9055),
+])
+def test_wilson_interval_known_values(k, n, lo, hi):
+    got = bench.wilson(k, n)
+    assert got == pytest.approx((lo, hi), abs=1e-4)
+
+
+def test_wilson_bounds_and_the_default_sample_size():
+    assert bench.wilson(0, 0) == (0.0, 1.0)
+    # all n successes: lower bound n / (n + z^2); 380 is not enough for 99%, the default is
+    assert bench.wilson(380, 380)[0] == pytest.approx(380 / (380 + bench.Z95**2)) and bench.wilson(380, 380)[0] < 0.99
+    assert bench.wilson(bench.RUNS, bench.RUNS)[0] >= bench.TARGET
+    assert bench.wilson(bench.RUNS - 1, bench.RUNS)[0] < bench.TARGET  # one failure: not shown any more
+    for k in range(0, 51, 5):  # the interval holds the point estimate and narrows with n
+        lo, hi = bench.wilson(k, 50)
+        lo4, hi4 = bench.wilson(4 * k, 200)
+        assert lo <= k / 50 <= hi and hi4 - lo4 < hi - lo
+    assert "shown" in bench.verdict(400, 400) and "below" in bench.verdict(380, 400)
+    assert "not decided" in bench.verdict(399, 400)
+
+
+def _grid_coords():
+    return [("grid", *bench.grid_cell(c, s, t), seed)
+            for c in bench.CLEARANCES_MM for s, t in bench.NOISE for seed in range(40)]
+
+
+def test_every_cell_of_the_design_has_its_own_seed():
+    from apo_cspace.synth import builtin_names
+
+    coords = _grid_coords() + [("bundled", name, seed) for name in builtin_names() for seed in range(80)]
+    states = {tuple(bench.cell_seed(*c).generate_state(4)) for c in coords}
+    assert len(states) == len(coords)
+    a, b = bench.cell_seed("grid", 1000, 500, 300, 0), bench.cell_seed("grid", 1000, 500, 300, 0)
+    assert np.array_equal(a.generate_state(4), b.generate_state(4))  # reproducible
+    with pytest.raises(ValueError):
+        bench.cell_seed("grid", -1, 0, 0, 0)
+
+
+def test_same_noise_and_seed_at_two_clearances_draws_different_noise():
+    # the old grid reused rng=seed in every cell: the same draw at every clearance
+    s1, d1, _ = bench.demo_of("grid", (1.0, 0.0005, math.radians(0.3)), 0)
+    s2, d2, _ = bench.demo_of("grid", (0.2, 0.0005, math.radians(0.3)), 0)
+    n1, n2 = d1.observed - d1.true_poses, d2.observed - d2.true_poses
+    assert n1.shape == n2.shape and np.abs(n1 - n2).max() > 1e-5
+    assert abs(np.corrcoef(n1[:, 0], n2[:, 0])[0, 1]) < 0.5
+    _, d1b, _ = bench.demo_of("grid", (1.0, 0.0005, math.radians(0.3)), 0)
+    assert np.array_equal(d1.observed, d1b.observed)
+
+
+def test_run_plan_spreads_runs_and_puts_baselines_on_the_first_seeds():
+    units = [("grid", k) for k in range(12)]
+    items, n, nb = bench.plan_items(units, 400, 60)
+    assert (n, nb) == (34, 5) and len(items) == 12 * 34 >= 400
+    full = [it for it in items if it[3] == bench.METHODS]
+    assert len(full) == 60 and all(it[2] < nb for it in full)
+    assert all(it[3] == ("model",) for it in items if it[2] >= nb)
+    assert {(it[0], it[1], it[2]) for it in full} <= {(it[0], it[1], it[2]) for it in items}
+    items, n, nb = bench.plan_items(units, 10, 100)  # baselines never on more runs than the model
+    assert (n, nb) == (1, 1)
+
+
+def _rec(ok, full):
+    r = {"success": ok, "jammed": False, "refused": False, "peak_contact_force_n": 1.0,
+         "mean_contact_force_n": 0.5, "final_error": {"position_m": 1e-4}}
+    return {m: dict(r) for m in (bench.METHODS if full else ("model",))}
+
+
+def test_summary_counts_each_method_on_its_own_runs_and_pairs_the_model(capsys):
+    recs = [_rec(True, True) for _ in range(3)] + [_rec(False, True)] + [_rec(i != 0, False) for i in range(6)]
+    tab = bench._summary("t", recs, paired=True)
+    assert tab["model"]["runs"] == 10 and tab["model"]["success"] == 8
+    assert tab["model, paired"]["runs"] == 4 and tab["model, paired"]["success"] == 3
+    assert tab["raw"]["runs"] == 4
+    assert tab["model"]["wilson95"] == pytest.approx(bench.wilson(8, 10))
+    assert "model, paired" in capsys.readouterr().out
+
+
+def test_runs_do_not_depend_on_the_worker_count():
+    items = [("grid", (0.4, 0.001, math.radians(0.6)), s, ("model",)) for s in range(2)]
+    one, two = bench.run_all(items, 1), bench.run_all(items, 2)
+    for a, b in zip(one, two, strict=True):
+        assert a["about"] == b["about"] and a["model"]["final_error"] == b["model"]["final_error"]
