@@ -342,11 +342,13 @@ def _failure_line(label, seed, rec):
     failed = [m for m in METHODS if m.startswith("model") and m in rec and not rec[m]["success"]]
     if not failed:
         return None
-    why = []
+    outcomes = {}  # methods that failed the same way share one clause
     for m in failed:
         r = rec[m]
-        why.append(f"{m} " + (f"refused ({r['reason']})" if r["refused"] else "jammed" if r["jammed"] else
-                              f"ended {r['final_error']['position_m'] * 1e3:.2f} mm off"))
+        what = (f"refused ({r['reason']})" if r["refused"] else "jammed" if r["jammed"] else
+                f"ended {r['final_error']['position_m'] * 1e3:.2f} mm off")
+        outcomes.setdefault(what, []).append(m)
+    why = [f"{', '.join(ms)} {what}" for what, ms in outcomes.items()]
     a = rec["about"]
     g, fs = a["model_goal_vs_true"], a["final_segment"]
     line = (f"    failed: {label} seed {seed}: {', '.join(why)}; modeled goal {g['position_m'] * 1e3:.2f} mm, "

@@ -94,3 +94,17 @@ def test_runs_do_not_depend_on_the_worker_count():
     one, two = bench.run_all(items, 1), bench.run_all(items, 2)
     for a, b in zip(one, two, strict=True):
         assert a["about"] == b["about"] and a["model"]["final_error"] == b["model"]["final_error"]
+
+
+def test_failure_line_names_the_cause_and_the_modeled_goal_error(capsys):
+    rec = _rec(True, True)
+    for m in ("model", "model-exact"):
+        rec[m].update(success=False, refused=True, reason="path[3]: penetrates a fixed part")
+    rec["model-hybrid"].update(success=False, jammed=True)
+    rec["about"] = {"model_goal_vs_true": {"position_m": 1.2e-3, "theta_rad": math.radians(0.5)},
+                    "final_segment": {"contacts": "{ee:peg/e0|floor/e2}", "dimension": 1, "observations": [50, 63]}}
+    line = bench._failure_line("cell", 7, rec)
+    assert line.count("penetrates") == 1 and "model, model-exact refused (path[3]" in line
+    assert "model-hybrid jammed" in line and "seed 7" in line
+    assert "modeled goal 1.20 mm, 0.50 deg from the true one" in line and "frames 50-63" in line
+    assert bench._failure_line("cell", 0, _rec(True, True) | {"about": rec["about"]}) is None
