@@ -68,6 +68,10 @@ def test_topic_and_node_tools_see_the_graph(started):
 
     started.start(node("apo_perception.tracker_node"))
     started.start(apo_argv("bag", "play", BUNDLED, "--loop", "--rate", "2", "--topics", "/logged/peg/pose"))
+    # echo first: it waits for data, so the two processes are up (imports take seconds on a
+    # loaded machine) before the tools that, like ros2's, report the graph as it is right now
+    echo = run_apo("topic", "echo", "/tracker/peg/pose", "--times", "2", "--timeout", "30")
+    assert echo.stdout.count("\n---\n") == 2 and echo.stdout.startswith("header:"), echo.stdout
     nodes = run_apo("node", "list")
     assert nodes.returncode == 0 and "/tracker" in nodes.stdout.split(), nodes.stdout
     listed = run_apo("topic", "list", "-t")
@@ -76,5 +80,3 @@ def test_topic_and_node_tools_see_the_graph(started):
     assert "Type: geometry_msgs/msg/PoseStamped\nPublisher count: 1\n" in info.stdout, info.stdout
     hz = run_apo("topic", "hz", "/tracker/peg/pose", "--timeout", "6")
     assert hz.returncode == 0 and "average rate: " in hz.stdout and "\tmin: " in hz.stdout, hz.stdout
-    echo = run_apo("topic", "echo", "/tracker/peg/pose", "--times", "2", "--timeout", "30")
-    assert echo.stdout.count("\n---\n") == 2 and echo.stdout.startswith("header:"), echo.stdout
