@@ -24,7 +24,7 @@ import numpy as np
 from apo_contacts.collision import penetration_depth
 from apo_contacts.contacts import reduce_contacts
 from apo_cspace.features import InfeasibleContactSet
-from apo_cspace.nearest import nearest
+from apo_cspace.features.batch import project_many
 from apo_cspace.numeric import config_distance
 
 FREE = frozenset()
@@ -106,7 +106,7 @@ def score_candidates(table, features, poses, pairs_per_pose, params, window=2):
     ``features`` is a FeatureCache (features.get(contacts) -> Feature). A frame is also
     scored against the candidate sets of the ``window`` frames on either side, so a pair
     that noise pushed just past a detection threshold for a frame is still considered.
-    Work is grouped by contact set: each feature projects all its frames in one call.
+    All candidate features are projected in one stacked pass (features.batch).
     """
     poses = np.atleast_2d(poses)
     n = len(poses)
@@ -121,29 +121,30 @@ def score_candidates(table, features, poses, pairs_per_pose, params, window=2):
             by_set.setdefault(cs, set()).update(near)
     # sorted: states get the same ids in every process (set order depends on string hashing,
     # and ties in the Viterbi cost are broken by state id)
-    by_set = {cs: sorted(by_set[cs]) for cs in sorted(by_set, key=state_order)}
-    projected = [(cs, np.asarray(idx, dtype=int), project_set(table, features, cs, poses[idx], params))
-                 for cs, idx in by_set.items()]
-    # one penetration call for every candidate projection (it is vectorized; per-set calls
-    # were most of the selection's cost)
-    q_all = np.concatenate([p[0][p[3]] for _, _, p in projected])
-    pen_all = penetration_depth(table, q_all) if len(q_all) else np.zeros(0)
-    states, st, fi, cost, dist = [FREE], [], [], [], []
-    start = 0
-    for cs, idx, (q, d, viol, keep0, dim) in projected:
-        pen = np.full(len(q), np.inf)
-        pen[keep0] = pen_all[start : start + int(keep0.sum())]
-        start += int(keep0.sum())
-        keep, c = _costs(d, viol, pen, keep0, dim, params)
-        if not np.any(keep):
+    order = sorted(by_set, key=state_order)
+    feats, frames = [], []
+    for cs in order:
+        try:
+            feats.append(features.get(cs))
+        except InfeasibleContactSet:
             continue
-        if cs not in states:
-            states.append(cs)
-        st.append(np.full(int(keep.sum()), states.index(cs)))
-        fi.append(idx[keep])
-        cost.append(c[keep])
-        dist.append(d[keep])
-    return Candidates(states, np.concatenate(st), np.concatenate(fi), np.concatenate(cost), np.concatenate(dist))
+        frames.append(sorted(by_set[cs]))
+    owner = np.repeat(np.arange(len(feats)), [len(f) for f in frames])
+    fi = np.concatenate(frames).astype(int)
+    # every candidate set's projections in one stacked pass, and one penetration call
+    # (per-set calls were mostly Python overhead)
+    q, d, viol, usable = _project(table, feats, poses[fi], owner, params)
+    pen = np.full(len(q), np.inf)
+    if np.any(usable):
+        pen[usable] = penetration_depth(table, q[usable])
+    dim = np.array([f.dimension for f in feats])[owner]
+    keep, cost = _costs(d, viol, pen, usable, dim, params)
+    used = np.zeros(len(feats), dtype=bool)
+    used[owner[keep]] = True
+    used[0] = True  # free space (never infeasible) is state 0
+    state_id = np.cumsum(used) - 1
+    states = [f.contacts for f, u in zip(feats, used, strict=True) if u]
+    return Candidates(states, state_id[owner[keep]], fi[keep], cost[keep], d[keep])
 
 
 def state_order(contacts):
@@ -162,23 +163,28 @@ def score_set(table, features, cs, poses, params):
 
 
 def project_set(table, features, cs, poses, params):
-    """Projections of poses onto cs's feature -> (q, distance, validity violation, usable, dimension)."""
+    """Projections of poses onto cs's feature -> (q, distance, validity violation, usable, dimension).
+
+    Edges: the metric-nearest point (the in-slice one is far off near the class-3 pole).
+    Facets: the paper's in-slice projection, as the path fit uses (pathfit.py).
+    """
+    poses = np.atleast_2d(np.asarray(poses, dtype=float))
     k = len(poses)
-    if cs:
-        try:
-            feat = features.get(cs)
-        except InfeasibleContactSet:
-            return np.zeros((k, 3)), np.full(k, np.inf), np.full(k, np.inf), np.zeros(k, dtype=bool), 0
-        # Edges: the metric-nearest point (the in-slice one is far off near the class-3 pole).
-        # Facets: the paper's in-slice projection, as the path fit uses (pathfit.py).
-        q = nearest(feat, poses) if feat.dimension == 1 else feat.project(poses)
-        d = config_distance(q, poses, table.m_radius)
-        viol = np.maximum(0.0, -feat.margin_on(q))  # q lies on the feature: no second projection
-        dim = feat.dimension
-    else:
-        q, d, viol, dim = poses, np.zeros(k), np.zeros(k), 3
+    try:
+        feat = features.get(cs)
+    except InfeasibleContactSet:
+        return np.zeros((k, 3)), np.full(k, np.inf), np.full(k, np.inf), np.zeros(k, dtype=bool), 0
+    q, d, viol, usable = _project(table, [feat], poses, np.zeros(k, dtype=int), params)
+    return q, d, viol, usable, feat.dimension
+
+
+def _project(table, feats, poses, owner, params):
+    """Stacked projections (features.batch) -> (q, distance, validity violation, usable)."""
+    q, margin = project_many(feats, poses, owner)
+    d = config_distance(q, poses, table.m_radius)
+    viol = np.maximum(0.0, -margin)  # q lies on the feature: no second projection
     usable = np.all(np.isfinite(q), axis=1) & (viol < params.reject * params.sigma)
-    return q, d, viol, usable, dim
+    return q, d, viol, usable
 
 
 def _costs(d, viol, pen, usable, dim, params):
