@@ -167,6 +167,7 @@ def build_model(scene, t, poses, params=None, progress=None, candidates=None):
     timing["select_s"] = time.perf_counter() - clock - sum(timing.values())
     report("selection", n, n)
     seg = segment(cands, n, params.segmentation)
+    seg = _with_neighbour_states(seg, cands.states, table, features, poses, params)
     window = n // params.boundary_frames if params.boundary_frames else 0
     transit = max(1, n // params.transit_frames) if params.transit_frames else 0
     runs = drop_transit_runs(seg.runs, transit)
@@ -192,6 +193,48 @@ def build_model(scene, t, poses, params=None, progress=None, candidates=None):
     distance = np.sqrt(d[:, 0] ** 2 + d[:, 1] ** 2 + (table.m_radius * d[:, 2]) ** 2)
     timing["total_s"] = time.perf_counter() - clock
     return Model(scene.name, t, poses, corrected, labels, seg.outlier, distance, segments, path, timing)
+
+
+NEIGHBOUR_PASSES = 3
+
+
+def _with_neighbour_states(seg, states, table, features, poses, params):
+    """The segmentation again once every run's frames are also scored for its neighbours' states.
+
+    A contact set is a candidate only near frames where its pairs were detected, so a run
+    of frames whose noise hides a contact the part still makes (the floor of a corner
+    seen 2 sigma high) may have no candidate with that contact, and the Viterbi path is
+    forced to a neighbouring set that lacks it (it then fits a motion that did not happen,
+    and at a demonstration's end extrapolates it). The state of an adjacent run is a
+    plausible explanation of these frames: they are scored for it with the same cost, and
+    the segmentation is chosen again, until its runs no longer change.
+    """
+    from apo_cspace.segment import segment_costs
+    from apo_cspace.select import score_set
+
+    cost = seg.cost.copy()
+    scored = np.isfinite(cost)
+    for _ in range(NEIGHBOUR_PASSES):
+        grew = False
+        for k, (_, a, b) in enumerate(seg.runs):
+            for j in (k - 1, k + 1):
+                if not 0 <= j < len(seg.runs):
+                    continue
+                sid = seg.runs[j][0]
+                idx = a + np.flatnonzero(~scored[a : b + 1, sid])
+                if not len(idx):
+                    continue
+                keep, c, _ = score_set(table, features, states[sid], poses[idx], params.selection)
+                cost[idx, sid] = np.where(keep, c, np.inf)
+                scored[idx, sid] = True
+                grew = True
+        if not grew:
+            break
+        new = segment_costs(cost, params.segmentation)
+        if new.runs == seg.runs:
+            return new
+        seg = new
+    return seg
 
 
 def _relabel(seg, runs, states, table, features, sel_poses, sel_params, outlier_cost):

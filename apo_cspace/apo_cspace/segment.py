@@ -59,7 +59,12 @@ def viterbi(cost, params):
 
 def segment(candidates, n, params=SegmentParams()):
     """Segment n observations from their candidate costs."""
-    cost = cost_matrix(candidates, n)
+    return segment_costs(cost_matrix(candidates, n), params)
+
+
+def segment_costs(cost, params=SegmentParams()):
+    """Segment observations from a dense (N, S) cost matrix (inf = not a candidate)."""
+    n = len(cost)
     labels = viterbi(cost, params)
     outlier = cost[np.arange(n), labels] >= params.outlier_cost
     runs = []
