@@ -11,7 +11,11 @@ import numpy as np
 
 from apo_perception.camera import transform_points
 
-BLOCK_SIZE = 7
+BLOCK_SIZE = 7  # StereoBM
+# SGBM's window: a fronto-parallel window on a steeply slanted wall (the parts' side walls,
+# seen at 50-60 deg) biases the wall's disparity slope; at 7 px this turned a 40 mm wall by
+# up to 0.7 deg, at 5 px by at most 0.4 deg (the smoothness terms keep 5 px from getting noisy)
+SGBM_BLOCK_SIZE = 5
 UNIQUENESS = 12
 SPECKLE_WINDOW, SPECKLE_RANGE = 80, 2
 SGBM_MIN_TEXTURE = 8.0  # mean |d/dx| (grey levels per pixel, 3x3 Sobel) below which SGBM output is dropped
@@ -24,7 +28,11 @@ class StereoConfig:
     method: str = "bm"
     min_disparity: int = 0
     num_disparities: int = 64
-    block_size: int = BLOCK_SIZE
+    block_size: int = None  # None: BLOCK_SIZE for BM, SGBM_BLOCK_SIZE for SGBM
+
+    def __post_init__(self):
+        if self.block_size is None:
+            object.__setattr__(self, "block_size", SGBM_BLOCK_SIZE if self.method == "sgbm" else BLOCK_SIZE)
 
 
 def disparity_range(rig, world_box):
