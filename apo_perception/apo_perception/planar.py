@@ -7,12 +7,29 @@ robust Gauss-Newton in (x, y, theta): a small tilt of the 6-DoF fit no longer le
 into the planar pose. Top-face points carry no planar information and are not used.
 """
 
+from typing import NamedTuple
+
 import numpy as np
 
 WALL_BAND_M = 0.002  # a point within this of a wall (and beside it) is a wall point
 TUKEY_M = 0.0012
 TOP_CLEAR_M = 0.0015  # points closer than this to the top face are top-face points
 MIN_WALL_POINTS = 60
+MAX_CONDITION = 1e8  # of the Gauss-Newton matrix: above it a direction is left free (a single wall)
+
+
+class PlanarFit(NamedTuple):
+    """Result of ``refine_planar``.
+
+    ``determined`` is False when the wall points leave a direction of (x, y, theta)
+    free (the aperture problem: one wall seen, the others hidden or facing away); the
+    pose is then the last iterate, undetermined along that direction.
+    """
+
+    pose: np.ndarray  # (3,) x [m], y [m], theta [rad]
+    used: int  # wall points within the robust kernel
+    rmse: float  # their residual RMSE [m]
+    determined: bool
 
 
 def _rot(th):
@@ -46,22 +63,27 @@ def wall_residuals(polygon, pts, pose, band=WALL_BAND_M):
 
 
 def refine_planar(polygon, height, pts, pose, iterations=8):
-    """(pose (3,), wall points used, residual RMSE [m]) refined from ``pose``; None if too few walls."""
+    """Robust Gauss-Newton (x, y, theta) from wall points (N, 3) in the world, from ``pose``.
+
+    Returns a ``PlanarFit``, or None if fewer than ``MIN_WALL_POINTS`` wall points.
+    """
     z = pts[:, 2]
     pts = pts[(z > 0.0005) & (z < height - TOP_CLEAR_M)]
     q = np.asarray(pose, float).copy()
     r = np.zeros(0)
+    determined = True
     for _ in range(iterations):
         r, J = wall_residuals(polygon, pts, q)
         if len(r) < MIN_WALL_POINTS:
             return None
         w = np.where(np.abs(r) < TUKEY_M, (1 - (r / TUKEY_M) ** 2) ** 2, 0.0)
         H = J.T @ (J * w[:, None]) + np.diag([1e-9, 1e-9, 1e-12])
-        if np.linalg.cond(H) > 1e8:  # a single wall leaves a direction free
-            return None
+        if np.linalg.cond(H) > MAX_CONDITION:
+            determined = False
+            break
         step = -np.linalg.solve(H, J.T @ (w * r))
         q += step
         if np.hypot(step[0], step[1]) < 1e-7 and abs(step[2]) < 1e-6:
             break
     inl = np.abs(r) < TUKEY_M
-    return q, int(inl.sum()), float(np.sqrt(np.mean(r[inl] ** 2))) if inl.any() else float("nan")
+    return PlanarFit(q, int(inl.sum()), float(np.sqrt(np.mean(r[inl] ** 2))) if inl.any() else float("nan"), determined)

@@ -81,7 +81,7 @@ class Quality:
     rmse: float
     points: int
     trusted: bool
-    source: str = "icp"  # icp | global | settling | held | none
+    source: str = "icp"  # icp | global | settling | underdetermined | held | none
 
 
 @dataclass
@@ -324,8 +324,9 @@ class Tracker:
             fit, planar, source = self._reacquire(free)
         t5 = time.perf_counter()
         name = self.moving.prism.name
+        determined = True
         if fit is not None and c.planar_refine:
-            planar = self._refine(free, planar)
+            planar, determined = self._refine(free, planar)
         if fit is not None and source == "global":
             # a re-acquisition is a hypothesis: tracked from in the next frame, never output itself
             res.quality[name] = Quality(fit.fitness, fit.rmse, fit.points, False, source)
@@ -336,6 +337,11 @@ class Tracker:
             self._probation -= 1
             res.quality[name] = Quality(fit.fitness, fit.rmse, fit.points, False, "settling")
             self.prev, self.last, self.lost = None, self._unwrap(planar), False
+        elif fit is not None and not determined:
+            # the walls seen leave a direction free: the pose there is the start's, not the data's;
+            # tracked on from, never output
+            res.quality[name] = Quality(fit.fitness, fit.rmse, fit.points, False, "underdetermined")
+            self.prev, self.last, self.lost = self.last, self._unwrap(planar), False
         elif fit is not None:
             planar = self._unwrap(planar)
             res.planar = planar
@@ -369,7 +375,8 @@ class Tracker:
         return [_subsample(cam_pts[label == k + 1], c.max_fixed_points, self.rng) for k in range(len(self.fixed))]
 
     def _refine(self, free, planar):
-        """Planar (x, y, theta) from the wall points near the fitted pose (see ``planar``)."""
+        """Planar (x, y, theta) from the wall points near the fitted pose (see ``planar``), and
+        whether the walls determine it (False: a direction is free, see ``PlanarFit``)."""
         c = self.config
         box = self._moving_box(planar, 0.004)
         inbox = np.all((free[:, :2] >= box[0, :2]) & (free[:, :2] <= box[-1, :2]), axis=1)
@@ -380,11 +387,13 @@ class Tracker:
         )
         out = refine_planar(self.moving.prism.polygon, self.height, _subsample(pts[~corner], 2500, self.rng), planar)
         if out is None:
-            return planar
-        q = out[0]
+            return planar, True
+        if not out.determined:
+            return planar, False
+        q = out.pose
         if np.hypot(*(q[:2] - planar[:2])) > self.config.max_refine_shift_m or abs(_wrap(q[2] - planar[2])) > 0.03:
-            return planar
-        return q
+            return planar, True
+        return q, True
 
     def _fixed_box(self):
         pts = np.concatenate([b.polygon for b in self.scene.fixed])

@@ -19,7 +19,7 @@ def test_tracks_short_bag_against_ground_truth(short_bag):
     for r in results:
         assert set(r.T_cam_part) >= {scene.moving.name, *(b.name for b in scene.fixed)} or not r.trusted
         q = r.quality[r.moving]
-        assert (q.fitness > 0.9 and q.points >= 200) if r.trusted else q.source == "none"
+        assert (q.fitness > 0.9 and q.points >= 200) if r.trusted else q.source in ("none", "underdetermined")
 
 
 def test_recovers_after_a_jump(jump_bag):
@@ -50,8 +50,25 @@ def test_planar_refinement_recovers_pose_from_wall_points():
         pts.append(np.column_stack([xy, rng.uniform(0.002, 0.025, 400)]))
     pts = np.concatenate(pts)
     pts[:, :2] += rng.normal(0, 2e-4, (len(pts), 2))
-    q, used, rmse = refine_planar(poly, 0.03, pts, true + [0.001, -0.001, 0.02])
-    assert used > 700 and rmse < 4e-4
+    q, used, rmse, determined = refine_planar(poly, 0.03, pts, true + [0.001, -0.001, 0.02])
+    assert determined and used > 700 and rmse < 4e-4
     assert np.hypot(*(q[:2] - true[:2])) < 5e-5 and abs(q[2] - true[2]) < 1e-3
-    # a single wall leaves the pose undetermined: no refinement
-    assert refine_planar(poly, 0.03, pts[:400], true) is None
+    # a single wall leaves the pose undetermined along it (the aperture problem): flagged
+    assert not refine_planar(poly, 0.03, pts[:400], true).determined
+    assert refine_planar(poly, 0.03, pts[:40], true) is None  # too few wall points
+
+
+def test_corner_pivot_bag_meets_the_accuracy_target():
+    """The bundled corner-pivot bag: a thin plate pivoting under the hand, where the walls
+    seen in some frames leave its long axis free; those frames must be left out, not trusted."""
+    from pathlib import Path
+
+    from apo_perception.bench import _scene_of
+
+    path = Path(__file__).resolve().parents[2] / "bags" / "corner_pivot_stereo"
+    results, bag = track_bag(path, _scene_of(path))
+    acc = accuracy(results, bag)
+    assert acc.trusted >= 16
+    assert any(r.quality[r.moving].source == "underdetermined" and not r.trusted for r in results)
+    assert np.median(acc.pos_err) <= 0.0003 and np.degrees(np.median(acc.theta_err)) <= 0.2
+    assert np.percentile(acc.pos_err, 95) <= 0.001 and np.degrees(np.percentile(acc.theta_err, 95)) <= 0.5
