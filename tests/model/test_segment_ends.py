@@ -17,7 +17,7 @@ from apo_contacts.contacts import Contact
 from apo_contacts.features import FeatureTable
 from apo_contacts.scene import scene_from_json
 from apo_cspace.model import IncrementalModeler, ModelParams, _with_neighbour_states, build_model, scene_features
-from apo_cspace.segment import SegmentParams, Segmentation, segment_costs
+from apo_cspace.segment import Segmentation, SegmentParams, segment_costs
 from apo_cspace.select import FREE, SelectionParams
 from apo_cspace.synth import generate, load_builtin
 from apo_cspace.synth.motion import motion_from_json
