@@ -15,6 +15,9 @@ WALL_BAND_M = 0.002  # a point within this of a wall (and beside it) is a wall p
 TUKEY_M = 0.0012
 TOP_CLEAR_M = 0.0015  # points closer than this to the top face are top-face points
 MIN_WALL_POINTS = 60
+# walls seen closer than 10 deg to edge-on span a few pixels, all within the matcher's window of
+# their edges (fattened or rounded there): their points say nothing about where the wall is
+MIN_COS_INCIDENCE = np.cos(np.radians(80.0))
 MAX_CONDITION = 1e8  # of the Gauss-Newton matrix: above it a direction is left free (a single wall)
 
 
@@ -37,8 +40,11 @@ def _rot(th):
     return np.array([[c, -s], [s, c]])
 
 
-def wall_residuals(polygon, pts, pose, band=WALL_BAND_M):
-    """Signed distances (K,) of wall points to their nearest wall, and the Jacobian (K, 3)."""
+def wall_residuals(polygon, pts, pose, band=WALL_BAND_M, eye=None):
+    """Signed distances (K,) of wall points to their nearest wall, and the Jacobian (K, 3).
+
+    With the camera position ``eye`` (3,) [m], walls seen at a grazing angle are skipped.
+    """
     a = np.asarray(polygon, float)
     b = np.roll(a, -1, axis=0)
     d = b - a
@@ -51,6 +57,11 @@ def wall_residuals(polygon, pts, pose, band=WALL_BAND_M):
     s = np.einsum("kij,ij->ki", rel, n)
     u = np.einsum("kij,ij->ki", rel, d)
     ok = (np.abs(s) < band) & (u > band) & (u < length - band)  # corners are ambiguous
+    if eye is not None:
+        view = eye[None, :] - pts
+        view /= np.linalg.norm(view, axis=1, keepdims=True)
+        cos_inc = view[:, :2] @ (n @ R.T).T  # (K, walls): the walls are vertical
+        ok &= cos_inc > MIN_COS_INCIDENCE
     s_masked = np.where(ok, np.abs(s), np.inf)
     i = np.argmin(s_masked, axis=1)
     use = np.isfinite(s_masked[np.arange(len(pts)), i])
@@ -62,8 +73,10 @@ def wall_residuals(polygon, pts, pose, band=WALL_BAND_M):
     return r, J
 
 
-def refine_planar(polygon, height, pts, pose, iterations=8):
+def refine_planar(polygon, height, pts, pose, iterations=8, eye=None):
     """Robust Gauss-Newton (x, y, theta) from wall points (N, 3) in the world, from ``pose``.
+
+    ``eye`` (3,): the camera position [m] in the world; walls it sees near edge-on are skipped.
 
     Returns a ``PlanarFit``, or None if fewer than ``MIN_WALL_POINTS`` wall points.
     """
@@ -73,7 +86,7 @@ def refine_planar(polygon, height, pts, pose, iterations=8):
     r = np.zeros(0)
     determined = True
     for _ in range(iterations):
-        r, J = wall_residuals(polygon, pts, q)
+        r, J = wall_residuals(polygon, pts, q, eye=eye)
         if len(r) < MIN_WALL_POINTS:
             return None
         w = np.where(np.abs(r) < TUKEY_M, (1 - (r / TUKEY_M) ** 2) ** 2, 0.0)

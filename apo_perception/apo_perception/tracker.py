@@ -385,7 +385,7 @@ class Tracker:
         corner = (z < c.corner_clear_m) | (
             (z < self.scene.thickness + c.corner_clear_m) & self.grid.lookup(self.corner_band, pts[:, :2])
         )
-        out = refine_planar(self.moving.prism.polygon, self.height, _subsample(pts[~corner], 2500, self.rng), planar)
+        out = refine_planar(self.moving.prism.polygon, self.height, _subsample(pts[~corner], 2500, self.rng), planar, eye=self.T_world_cam[:3, 3])
         if out is None:
             return planar, True
         if not out.determined:

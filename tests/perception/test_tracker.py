@@ -56,6 +56,9 @@ def test_planar_refinement_recovers_pose_from_wall_points():
     # a single wall leaves the pose undetermined along it (the aperture problem): flagged
     assert not refine_planar(poly, 0.03, pts[:400], true).determined
     assert refine_planar(poly, 0.03, pts[:40], true) is None  # too few wall points
+    # seen from a camera almost edge-on to the first wall, only the second one counts
+    assert not refine_planar(poly, 0.03, pts, true, eye=_eye(true, R, 85.0)).determined
+    assert refine_planar(poly, 0.03, pts, true, eye=_eye(true, R, 45.0)).determined
 
 
 def test_corner_pivot_bag_meets_the_accuracy_target():
@@ -72,3 +75,9 @@ def test_corner_pivot_bag_meets_the_accuracy_target():
     assert any(r.quality[r.moving].source == "underdetermined" and not r.trusted for r in results)
     assert np.median(acc.pos_err) <= 0.0003 and np.degrees(np.median(acc.theta_err)) <= 0.2
     assert np.percentile(acc.pos_err, 95) <= 0.001 and np.degrees(np.percentile(acc.theta_err, 95)) <= 0.5
+
+
+def _eye(pose, R, deg):
+    """A camera 0.3 m from the refinement test's part, ``deg`` from its first wall's normal."""
+    a = pose[2] + np.radians(deg)
+    return np.array([*(pose[:2] + np.array([0.0, 0.03]) @ R.T + 0.3 * np.array([np.cos(a), np.sin(a)])), 0.015])
