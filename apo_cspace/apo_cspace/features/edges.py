@@ -3,6 +3,7 @@
 import numpy as np
 
 from apo_cspace.features.base import Feature, as_poses, trig, unwrap_to
+from apo_cspace.features.roots import dyadic_bisect
 
 RANGE_GRID = 2881  # theta samples on [-pi, pi] when searching a theta-edge's valid intervals (0.125 deg)
 RANGE_STEPS = 32  # bisection steps refining each interval end (grid step / 2^32 ~ 5e-13 rad)
@@ -88,7 +89,8 @@ class ThetaEdge(Feature):
 
     def _search_intervals(self):
         grid = np.linspace(-np.pi, np.pi, RANGE_GRID)
-        ok = self.validity(grid[:, None]) >= 0
+        ok = self.angle_margin(grid) >= 0  # outside an applicability interval validity is < 0
+        ok[ok] = self.validity(grid[ok, None]) >= 0
         if ok.all():
             return [(-np.pi, np.pi)]
         if not ok.any():
@@ -111,11 +113,9 @@ class ThetaEdge(Feature):
         outside, inside = np.array(outside, dtype=float), np.array(inside, dtype=float)
         if not len(inside):
             return inside
-        for _ in range(RANGE_STEPS):
-            mid = 0.5 * (outside + inside)
-            ok = self.validity(mid[:, None]) >= 0
-            inside = np.where(ok, mid, inside)
-            outside = np.where(ok, outside, mid)
+        ok_in = np.ones(len(inside), dtype=bool)
+        _, inside, _, _ = dyadic_bisect(lambda th: self.validity(th[:, None]) >= 0, outside, inside,
+                                        ~ok_in, ok_in, lambda ok, _a, _b: ok, RANGE_STEPS)
         return inside
 
     def determinant(self, theta):

@@ -5,6 +5,56 @@ import numpy as np
 BISECT_STEPS = 20  # bracket width 0.5 deg / 2^20 ~ 1e-8 rad, then secant steps
 SECANT_STEPS = 3
 DERIVATIVE_STEP = 1e-6  # rad, central differences for f' at double roots
+LEVEL = 5  # at most this many bisection steps replayed per batched evaluation
+BATCH_POINTS = 256  # midpoints per evaluation: fewer, deeper levels when there are few brackets
+
+
+def dyadic_bisect(g, a, b, ga, gb, go_left, steps):
+    """``steps`` bisection steps on brackets [a, b] (arrays), g evaluated once per few steps.
+
+    Each step halves a bracket at mid = 0.5 * (a + b) and keeps [a, mid] where
+    ``go_left(g(mid), ga, gb)``, else [mid, b]. The midpoints the next LEVEL steps can visit
+    are the dyadic points of the bracket, computed by the same midpoint formula, so one call of
+    g on all of them replays those steps exactly: the same brackets as step-by-step bisection
+    with a few calls instead of one per step (up to LEVEL steps a call while the brackets'
+    midpoints number at most BATCH_POINTS). Returns (a, b, ga, gb).
+    """
+    a, b = np.array(a, dtype=float), np.array(b, dtype=float)
+    ga, gb = np.array(ga), np.array(gb)
+    rows = np.arange(len(a))
+    depth = max(1, min(LEVEL, int(np.log2(BATCH_POINTS / max(len(a), 1) + 1))))
+    if depth == 1:  # many brackets: plain steps (no tree to build)
+        for _ in range(steps):
+            mid = 0.5 * (a + b)
+            gm = np.asarray(g(mid))
+            left = go_left(gm, ga, gb)
+            b, gb = np.where(left, mid, b), np.where(left, gm, gb)
+            a, ga = np.where(left, a, mid), np.where(left, ga, gm)
+        return a, b, ga, gb
+    while steps > 0 and len(a):
+        level = min(depth, steps)
+        m = 1 << level
+        pts = np.empty((len(a), m + 1))
+        pts[:, 0], pts[:, m] = a, b
+        for k in range(1, level + 1):  # one tree level of midpoints at a time
+            h = m >> k
+            j = np.arange(h, m, 2 * h)
+            pts[:, j] = 0.5 * (pts[:, j - h] + pts[:, j + h])
+        vals = np.asarray(g(pts[:, 1:m].ravel())).reshape(len(a), m - 1)
+        vals = np.concatenate([ga[:, None], vals, gb[:, None]], axis=1).astype(vals.dtype)
+        lo, hi = np.zeros(len(a), dtype=int), np.full(len(a), m)
+        for _ in range(level):
+            mid = (lo + hi) // 2
+            gm = vals[rows, mid]
+            left = go_left(gm, vals[rows, lo], vals[rows, hi])
+            hi, lo = np.where(left, mid, hi), np.where(left, lo, mid)
+        a, b, ga, gb = pts[rows, lo], pts[rows, hi], vals[rows, lo], vals[rows, hi]
+        steps -= level
+    return a, b, ga, gb
+
+
+def _sign_change_left(gm, ga, gb):
+    return np.sign(gm) * np.sign(ga) <= 0
 
 
 def bracketed_roots(f, grid, fg):
@@ -17,12 +67,7 @@ def bracketed_roots(f, grid, fg):
 
 def bisect(f, lo, hi, flo, fhi):
     """Vectorized bisection on brackets [lo, hi] with sign(f(lo)) != sign(f(hi)), then secant steps."""
-    for _ in range(BISECT_STEPS):
-        mid = 0.5 * (lo + hi)
-        fm = f(mid)
-        left = np.sign(fm) * np.sign(flo) <= 0
-        hi, fhi = np.where(left, mid, hi), np.where(left, fm, fhi)
-        lo, flo = np.where(left, lo, mid), np.where(left, flo, fm)
+    lo, hi, flo, fhi = dyadic_bisect(f, lo, hi, flo, fhi, _sign_change_left, BISECT_STEPS)
     x0, f0, x1, f1 = lo, flo, hi, fhi
     for _ in range(SECANT_STEPS):  # the bracket is tiny and the function smooth: secant converges fast
         den = f1 - f0
@@ -51,13 +96,7 @@ def tangent_roots(f, grid, fg):
         return (f(th + step) - f(th - step)) / (2 * step)
 
     lo, hi = grid[k - 1].copy(), grid[k + 1].copy()
-    dlo = df(lo)
-    for _ in range(2 * BISECT_STEPS):
-        mid = 0.5 * (lo + hi)
-        dm = df(mid)
-        left = np.sign(dm) * np.sign(dlo) <= 0
-        hi = np.where(left, mid, hi)
-        lo, dlo = np.where(left, lo, mid), np.where(left, dlo, dm)
+    lo, hi, _, _ = dyadic_bisect(df, lo, hi, df(lo), np.zeros(len(lo)), _sign_change_left, 2 * BISECT_STEPS)
     tip = 0.5 * (lo + hi)
     ftip = f(tip)
     split = np.sign(ftip) * np.sign(fg[k]) < 0
