@@ -207,7 +207,11 @@ def _with_neighbour_states(seg, states, table, features, poses, params):
     forced to a neighbouring set that lacks it (it then fits a motion that did not happen,
     and at a demonstration's end extrapolates it). The state of an adjacent run is a
     plausible explanation of these frames: they are scored for it with the same cost, and
-    the segmentation is chosen again, until its runs no longer change.
+    the segmentation is chosen again, until its runs no longer change. Only the runs at
+    the demonstration's two ends are tried: their free end is placed by nothing but their
+    own frames. Interior runs are bounded by transitions and their boundaries placed by
+    the hinge fits; trying them too grew corners passed through into short vertex runs
+    (chamfered slot, 400 frames, 2 of 8 seeds).
     """
     from apo_cspace.segment import segment_costs
     from apo_cspace.select import score_set
@@ -221,6 +225,8 @@ def _with_neighbour_states(seg, states, table, features, poses, params):
                 if not 0 <= j < len(seg.runs):
                     continue
                 sid = seg.runs[j][0]
+                if k not in (0, len(seg.runs) - 1):
+                    continue
                 idx = a + np.flatnonzero(~scored[a : b + 1, sid])
                 if not len(idx):
                     continue
