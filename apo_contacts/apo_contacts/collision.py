@@ -6,7 +6,7 @@ touching fixed parts are not surfaces) and fixed vertices inside the moving poly
 (distance to its boundary, computed in the body frame). For small penetrations this is the
 distance the part must move back. Crossings with no vertex inside (a thin part straight
 through another) fall back on shapely: the width of the overlap region (short side of its
-minimum rotated rectangle). Touching poses give 0.
+minimum rotated rectangle), computed only where the interiors meet. Touching poses give 0.
 """
 
 import weakref
@@ -82,6 +82,10 @@ def _crossing_depth(shapes, world):
     out = np.zeros(len(world))
     polys = shapely.polygons(world)
     hit = np.flatnonzero(shapely.intersects(shapes.fixed, polys))
+    # Touching (boundaries meet, interiors do not) is the common case: poses projected onto a
+    # contact feature lie on the fixed surface. GEOS decides it with exact predicates, without
+    # building the overlay; a touching pair's intersection has no area, so its width is 0.
+    hit = hit[~shapely.touches(shapes.fixed, polys[hit])]
     if len(hit) == 0:
         return out
     inter = shapely.intersection(polys[hit], shapes.fixed)

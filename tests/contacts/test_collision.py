@@ -91,6 +91,21 @@ def test_crossing_without_vertices_inside():
     assert d[2] == 0.0 and d[3] == 0.0  # free; touching the rail's top with the bar's end
 
 
+
+def test_overlap_with_every_vertex_on_the_boundary():
+    # A bar exactly as thick as the rail, lying in it: no vertex of either part is strictly
+    # inside the other and no edges cross properly, yet the interiors overlap (2 x 1.5 mm).
+    # Touching-only poses (flush on top, end to end) stay 0.
+    data = {
+        "name": "inlay",
+        "moving": {"name": "bar", "polygon": [[-0.001, 0.0], [0.001, 0.0], [0.001, 0.0015], [-0.001, 0.0015]]},
+        "fixed": [{"name": "rail", "polygon": [[-0.1, 0.0], [0.1, 0.0], [0.1, 0.0015], [-0.1, 0.0015]]}],
+    }
+    t = make_table(data)
+    d = penetration_depth(t, [[0.0, 0.0, 0.0], [0.05, 0.0, 0.0], [0.0, 0.0015, 0.0], [0.101, 0.0, 0.0]])
+    assert d[0] == pytest.approx(0.0015, rel=1e-9) and d[1] == pytest.approx(0.0015, rel=1e-9)
+    assert d[2] == 0.0 and d[3] == 0.0
+
 def _reference(t, pose):
     """Per-pose shapely loop: (vertex depth, overlap area)."""
     moving = shapely.Polygon(t.world_moving_vertices(np.array([pose]))[0])
