@@ -187,7 +187,7 @@ def _clamp_to_valid(feat, u):
         return u
     best, best_d = x, np.inf
     periodic = feat.param_names == ("theta",)
-    for lo, hi in feat.valid_intervals():
+    for lo, hi in feat.valid_intervals_near(x):  # the intervals that can hold the answer
         if periodic:  # intervals are given on one 2 pi branch; shift them next to x
             k = np.round((x - 0.5 * (lo + hi)) / (2 * np.pi))
             lo, hi = lo + 2 * np.pi * k, hi + 2 * np.pi * k

@@ -1,5 +1,7 @@
 """Transition points: closed form on the union feature, alternating projection, numeric fallback."""
 
+import copy
+
 import numpy as np
 import pytest
 
@@ -179,3 +181,31 @@ def test_transition_is_clamped_to_the_union_edges_valid_range(hole, t3):
     obs_b = edge.point(np.full((4, 1), 0.60))
     q, info = transition_point(hole, fa, edge, obs_a, obs_b)
     assert q[2] == pytest.approx(0.5856855, abs=1e-6) and info["validity_b"] > -1e-9
+
+
+def test_clamp_refines_only_the_nearest_of_many_intervals(hole, t3):
+    """An edge whose validity changes sign 80 times: the clamp's answer is the nearest refined end
+    of all valid_intervals() (or theta itself inside one), from two or three refined intervals."""
+    def wavy(q_or_u):
+        th = np.asarray(q_or_u, dtype=float)[:, -1]
+        return np.sin(40 * th + 0.1) - 0.3
+
+    def make():
+        f = copy.copy(t3[2])
+        f._bracket_cache = None
+        f.validity, f.margin_on, f.angle_margin = wavy, wavy, lambda th: np.ones(np.size(th))
+        return f
+
+    full = make().valid_intervals()
+    assert len(full) == 40
+    for x in np.r_[np.linspace(-7, 7, 301), [lo for lo, _ in full[:5]], [hi + 1e-3 for _, hi in full[-5:]]]:
+        f = make()
+        got = intersect._clamp_to_valid(f, np.array([x]))[0]
+        k = [np.round((x - 0.5 * (lo + hi)) / (2 * np.pi)) * 2 * np.pi for lo, hi in full]
+        ivs = [(lo + s, hi + s) for (lo, hi), s in zip(full, k, strict=True)]
+        if any(lo <= x <= hi for lo, hi in ivs):
+            assert got == x
+        else:
+            ends = [lo if x < lo else hi for lo, hi in ivs]
+            assert got == ends[int(np.argmin([abs(y - x) for y in ends]))]
+        assert len(f._ends) <= 3

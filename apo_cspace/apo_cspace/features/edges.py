@@ -83,11 +83,38 @@ class ThetaEdge(Feature):
         An interval that wraps through theta = pi is returned once, with hi > pi. Computed
         once per feature.
         """
-        if getattr(self, "_intervals", None) is None:
-            self._intervals = self._search_intervals()
-        return list(self._intervals)
+        br = self._brackets()
+        if isinstance(br, list):
+            return list(br)
+        return self._refined(np.arange(len(br)))
 
-    def _search_intervals(self):
+    def valid_intervals_near(self, theta):
+        """The valid_intervals() (same values, same order) that may contain theta or hold its nearest end.
+
+        Only those intervals' ends are refined: on a noisy edge with many intervals a
+        clamp needs two or three of them. The others provably lie farther away: each end's
+        grid bracket bounds the distance to it (circular distance, 1e-9 rad slack).
+        """
+        br = self._brackets()
+        if isinstance(br, list):
+            return list(br)
+        if not len(br):
+            return []
+        x = float(theta)
+        lo_hull = _arc_distance(x, br[:, 0], br[:, 3])  # the refined interval lies in [lo_out, hi_out]
+        up = np.minimum(_arc_distance(x, br[:, 0], br[:, 1]) + (br[:, 1] - br[:, 0]),
+                        _arc_distance(x, br[:, 2], br[:, 3]) + (br[:, 3] - br[:, 2]))
+        return self._refined(np.flatnonzero(lo_hull <= np.min(up) + 1e-9))
+
+    def _brackets(self):
+        """Grid brackets (n, 4) of the intervals' ends: lo_out, lo_in, hi_in, hi_out (scan order,
+        thetas past pi unwrapped), or the final list when there are no ends to refine. Cached."""
+        if getattr(self, "_bracket_cache", None) is None:
+            self._bracket_cache = self._search_brackets()
+            self._ends = {}
+        return self._bracket_cache
+
+    def _search_brackets(self):
         grid = np.linspace(-np.pi, np.pi, RANGE_GRID)
         ok = self.angle_margin(grid) >= 0  # outside an applicability interval validity is < 0
         ok[ok] = self.validity(grid[ok, None]) >= 0
@@ -103,10 +130,20 @@ class ThetaEdge(Feature):
         edges = np.flatnonzero(np.diff(inside.astype(int)))
         starts, ends = edges[0::2], edges[1::2]
         n = min(len(starts), len(ends))
-        both = self._refine(np.r_[th[starts[:n]], th[ends[:n] + 1]], np.r_[th[starts[:n] + 1], th[ends[:n]]])
-        lo, hi = both[:n], both[n:]
-        out = list(zip(lo.tolist(), hi.tolist(), strict=True))
-        return [(lo - 2 * np.pi, hi - 2 * np.pi) if lo > np.pi else (lo, hi) for lo, hi in out]
+        starts, ends = starts[:n], ends[:n]
+        return np.column_stack([th[starts], th[starts + 1], th[ends], th[ends + 1]])
+
+    def _refined(self, idx):
+        """Refined intervals [(lo, hi), ...] of bracket rows idx (ascending), bisecting only new ones."""
+        br, ends = self._bracket_cache, self._ends
+        new = [int(i) for i in idx if int(i) not in ends]
+        if new:
+            b = br[new]
+            both = self._refine(np.r_[b[:, 0], b[:, 3]], np.r_[b[:, 1], b[:, 2]])
+            for k, i in enumerate(new):
+                lo, hi = float(both[k]), float(both[len(new) + k])
+                ends[i] = (lo - 2 * np.pi, hi - 2 * np.pi) if lo > np.pi else (lo, hi)
+        return [ends[int(i)] for i in idx]
 
     def _refine(self, outside, inside):
         """Validity boundaries between thetas outside and inside (bisection, all ends at once)."""
@@ -121,6 +158,12 @@ class ThetaEdge(Feature):
     def determinant(self, theta):
         """Cramer's determinant D(theta) (N,): zero at a pole."""
         return solve_pair(self._rows_n, self._rows_k, np.asarray(theta, dtype=float).reshape(-1))[1]
+
+
+def _arc_distance(x, a, b):
+    """Circular distance (n,) from angle x to the arcs [a, b] (a <= b < a + 2 pi)."""
+    t = np.mod(x - a, 2 * np.pi)
+    return np.where(t <= b - a, 0.0, np.minimum(t - (b - a), 2 * np.pi - t))
 
 
 class FixedThetaLine(Feature):
@@ -183,3 +226,7 @@ class FixedThetaLine(Feature):
             ends = sorted(((0 - b) / a, (length - b) / a))
             lo, hi = max(lo, ends[0]), min(hi, ends[1])
         return [(float(lo), float(hi))] if lo <= hi else []
+
+    def valid_intervals_near(self, p):
+        """valid_intervals(): there is at most one."""
+        return self.valid_intervals()
