@@ -14,9 +14,11 @@ with the full validation, a refusal counting as a failure.
 Design: every run draws its noise from a seed sequence of all its cell coordinates (bundled
 demo or clearance, noise level, seed), so no two runs share a draw. ``--runs`` model runs are
 spread evenly over the bundled demos and, separately, over the grid cells; success rates come
-with a Wilson 95% interval. The baselines (hybrid, exact, raw, savgol) cost about four times a
-model run, so they run on the first ``--baseline-runs`` of the same runs (each cell's first
-seeds), and the pooled table adds the model on exactly those runs ("model, paired").
+with a Wilson 95% interval. The baselines (hybrid, exact, raw, savgol) make a run about five times
+as slow, so they run on the first ``--baseline-runs`` of the same runs (each cell's first
+seeds), and the pooled table adds the model on exactly those runs ("model, paired"). A pooled
+rate is the mean over equally filled cells; its binomial (Wilson) interval is conservative for
+such a stratified sample.
 """
 
 import functools
@@ -151,14 +153,17 @@ def wilson(successes, n, z=Z95):
     return max(0.0, centre - half), min(1.0, centre + half)
 
 
-def verdict(successes, n, target=TARGET):
-    """Whether the Wilson 95% interval shows the success rate above or below ``target``."""
+def versus(successes, n, target=TARGET):
+    """"above", "below" or "open": where the Wilson 95% interval lies against ``target``."""
     lo, hi = wilson(successes, n)
-    if lo >= target:
-        return f"at least {100 * target:.0f}% shown (interval above it)"
-    if hi < target:
-        return f"below {100 * target:.0f}% (interval below it)"
-    return f"{100 * target:.0f}% not decided (inside the interval)"
+    return "above" if lo >= target else "below" if hi < target else "open"
+
+
+def verdict(successes, n, target=TARGET):
+    """Whether the Wilson 95% interval shows the success rate above or below ``target`` (a phrase)."""
+    return {"above": f"at least {100 * target:.0f}% shown (interval above it)",
+            "below": f"below {100 * target:.0f}% (interval below it)",
+            "open": f"{100 * target:.0f}% not decided (inside the interval)"}[versus(successes, n, target)]
 
 
 def cell_seed(*coords):
@@ -177,7 +182,7 @@ def grid_cell(clr_mm, sxy, sth):
 
 def per_unit(total, units):
     """Runs per demonstration or cell so that ``units`` of them give at least ``total``."""
-    return max(1, -(-total // units))
+    return max(0, -(-total // units))
 
 
 def evaluate(scene, demo, sigma_xy, methods=METHODS):
@@ -248,14 +253,18 @@ def _setup(kind, key):
     return scene, load_motion(GRID_MOTION, FeatureTable(scene)), sxy, sth
 
 
+def run_coords(kind, key, seed):
+    """The cell coordinates of one run, as ``cell_seed`` takes them (and the JSON records them)."""
+    return (kind, key, seed) if kind == "bundled" else (kind, *grid_cell(*key), seed)
+
+
 def demo_of(kind, key, seed):
     """The generated demonstration of one run: ``kind`` "bundled" (key: demo name) or "grid"
     (key: clearance mm, sigma_xy m, sigma_theta rad), noise from ``cell_seed`` of all coordinates."""
     from apo_cspace.synth import generate
 
     scene, motion, sxy, sth = _setup(kind, key)
-    coords = (kind, key, seed) if kind == "bundled" else (kind, *grid_cell(*key), seed)
-    rng = np.random.default_rng(cell_seed(*coords))
+    rng = np.random.default_rng(cell_seed(*run_coords(kind, key, seed)))
     return scene, generate(scene, motion, rng=rng, sigma_xy=sxy, sigma_theta=sth), sxy
 
 
@@ -265,25 +274,45 @@ def run_one(item):
     clock = time.perf_counter()
     scene, demo, sxy = demo_of(kind, key, seed)
     rec, model_s = evaluate(scene, demo, sxy, methods)
-    rec.update(seed=seed, model_s=model_s, wall_s=time.perf_counter() - clock)
+    rec.update(seed=seed, cell=list(run_coords(kind, key, seed)), model_s=model_s,
+               wall_s=time.perf_counter() - clock)
     return rec
 
 
-def run_all(items, jobs):
-    """Records of all items, in order; ``jobs`` > 1 spreads them over worker processes."""
+def run_all(items, jobs, progress=None):
+    """Records of all items, in order; ``jobs`` > 1 spreads them over worker processes.
+    ``progress`` (a label) prints the count done to stderr at every tenth."""
+    import sys
+
+    start = time.perf_counter()
+
+    def report(done):
+        if progress and (done == len(items) or done % max(1, len(items) // 10) == 0):
+            print(f"  {progress}: {done}/{len(items)} runs, {(time.perf_counter() - start) / 60:.1f} min",
+                  file=sys.stderr, flush=True)
+
     if jobs <= 1:
-        return [run_one(it) for it in items]
+        out = []
+        for it in items:
+            out.append(run_one(it))
+            report(len(out))
+        return out
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
     with ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
-        return list(pool.map(run_one, items))
+        out = []
+        for rec in pool.map(run_one, items):
+            out.append(rec)
+            report(len(out))
+        return out
 
 
 def plan_items(units, runs, baseline_runs):
     """(kind, key, seed, methods) of every run: ``runs`` model runs in all spread over the units,
     the first ``baseline_runs`` of them (spread the same way) also with every baseline."""
-    n, nb = per_unit(runs, len(units)), min(per_unit(baseline_runs, len(units)), per_unit(runs, len(units)))
+    n = max(1, per_unit(runs, len(units)))
+    nb = min(per_unit(baseline_runs, len(units)), n)
     return [(kind, key, seed, METHODS if seed < nb else ("model",))
             for kind, key in units for seed in range(n)], n, nb
 
@@ -305,7 +334,7 @@ def _summary(label, records, paired=False):
     "model, paired": the model on exactly the runs the baselines had.
     """
     print(f"  {label}")
-    print(f"    {'method':<14} {'runs':>4} {'success':>8} {'95% interval':>13} {'of run':>7} {'jammed':>6} "
+    print(f"    {'method':<14} {'runs':>4} {'success':>8} {'95% interval':>13} {'vs ' + format(TARGET, '.0%'):>6} {'of run':>7} {'jammed':>6} "
           f"{'refused':>7} {'peak N med':>10} {'peak N max':>10} {'mean N med':>10} {'final err mm':>12}")
     table = {}
     rows = [(m, m) for m in METHODS]
@@ -325,13 +354,13 @@ def _summary(label, records, paired=False):
         mean = [r["mean_contact_force_n"] for r in ran]
         err = [r["final_error"]["position_m"] * 1e3 for r in ran]
         lo, hi = wilson(ok, n)
-        row = {"runs": n, "success": ok, "success_rate": ok / n, "wilson95": [lo, hi], "executed": len(ran),
+        row = {"runs": n, "success": ok, "success_rate": ok / n, "wilson95": [lo, hi], "vs_target": versus(ok, n), "executed": len(ran),
                "jammed": jam, "refused_or_would_be": ref, "peak_n_median": _med(peak),
                "peak_n_max": max(peak) if peak else float("nan"), "mean_n_median": _med(mean),
                "final_error_mm_median": _med(err)}
         table[name] = row
         of_run = f"{ok}/{len(ran)}"
-        print(f"    {name:<14} {n:>4} {100 * ok / n:7.1f}% {_pct(lo, hi):>13} {of_run:>7} {jam:>6} {ref:>7} "
+        print(f"    {name:<14} {n:>4} {100 * ok / n:7.1f}% {_pct(lo, hi):>13} {versus(ok, n):>6} {of_run:>7} {jam:>6} {ref:>7} "
               f"{row['peak_n_median']:>10.2f} {row['peak_n_max']:>10.2f} {row['mean_n_median']:>10.2f} "
               f"{row['final_error_mm_median']:>12.3f}", flush=True)
     return table
@@ -378,10 +407,10 @@ def _report_set(title, units, labels, items, recs, n, nb):
     lo, hi = out["all"]["model"]["wilson95"]
     print(f"  model: {ok}/{len(every)} = {100 * ok / len(every):.1f}% (95% {_pct(lo, hi).strip()}): "
           f"{verdict(ok, len(every))}")
-    cost = f"{wall_model:.2f} s model only, " if len(full) < len(every) else ""
+    cost = [f"{wall_model:.2f} s model only"] * (len(full) < len(every)) + [f"{wall_full:.2f} s with the "
+                                                                          "baselines"] * bool(full)
     print(f"  runs: model {n} per unit ({len(every)}); hybrid, exact, raw, savgol on the first {nb} seeds of "
-          f"each, the same demonstrations ({len(full)}); median run {cost}{wall_full:.2f} s with the baselines",
-          flush=True)
+          f"each, the same demonstrations ({len(full)}); median run {', '.join(cost)}", flush=True)
     return out
 
 
@@ -396,7 +425,7 @@ def bundled(runs, baseline_runs, jobs=1):
     print(f"\nbundled demonstrations (noise {SIGMA_XY * 1e3:.1f} mm, {math.degrees(SIGMA_THETA):.1f} deg; "
           f"{n} seeds each, baselines on {nb}; success = within {GOAL_TOL_M * 1e3:.1f} mm, "
           f"{math.degrees(GOAL_TOL_RAD):.2f} deg of the true final pose, not jammed)", flush=True)
-    recs = run_all(items, jobs)
+    recs = run_all(items, jobs, "bundled")
     return _report_set("bundled", units, [u[1] for u in units], items, recs, n, nb)
 
 
@@ -408,7 +437,7 @@ def grid(runs, baseline_runs, jobs=1):
     items, n, nb = plan_items(units, runs, baseline_runs)
     print(f"\ngenerated demonstrations: wall-following insertion, clearance x noise ({len(keys)} cells), "
           f"{n} seeds per cell, baselines on {nb}; each (clearance, noise, seed) its own noise draw", flush=True)
-    recs = run_all(items, jobs)
+    recs = run_all(items, jobs, "generated")
     labels = [f"{c:.1f}mm sigma {s * 1e3:.1f}mm {math.degrees(t):.1f}deg" for c, s, t in keys]
     return _report_set("generated", units, labels, items, recs, n, nb)
 

@@ -31,6 +31,7 @@ def test_wilson_bounds_and_the_default_sample_size():
         assert lo <= k / 50 <= hi and hi4 - lo4 < hi - lo
     assert "shown" in bench.verdict(400, 400) and "below" in bench.verdict(380, 400)
     assert "not decided" in bench.verdict(399, 400)
+    assert [bench.versus(k, 400) for k in (400, 399, 380)] == ["above", "open", "below"]
 
 
 def _grid_coords():
@@ -71,6 +72,8 @@ def test_run_plan_spreads_runs_and_puts_baselines_on_the_first_seeds():
     assert {(it[0], it[1], it[2]) for it in full} <= {(it[0], it[1], it[2]) for it in items}
     items, n, nb = bench.plan_items(units, 10, 100)  # baselines never on more runs than the model
     assert (n, nb) == (1, 1)
+    items, n, nb = bench.plan_items(units, 24, 0)  # no baselines at all
+    assert (n, nb) == (2, 0) and all(it[3] == ("model",) for it in items)
 
 
 def _rec(ok, full):
@@ -85,7 +88,7 @@ def test_summary_counts_each_method_on_its_own_runs_and_pairs_the_model(capsys):
     assert tab["model"]["runs"] == 10 and tab["model"]["success"] == 8
     assert tab["model, paired"]["runs"] == 4 and tab["model, paired"]["success"] == 3
     assert tab["raw"]["runs"] == 4
-    assert tab["model"]["wilson95"] == pytest.approx(bench.wilson(8, 10))
+    assert tab["model"]["wilson95"] == pytest.approx(bench.wilson(8, 10)) and tab["model"]["vs_target"] == "below"
     assert "model, paired" in capsys.readouterr().out
 
 
@@ -94,6 +97,7 @@ def test_runs_do_not_depend_on_the_worker_count():
     one, two = bench.run_all(items, 1), bench.run_all(items, 2)
     for a, b in zip(one, two, strict=True):
         assert a["about"] == b["about"] and a["model"]["final_error"] == b["model"]["final_error"]
+    assert one[1]["cell"] == ["grid", 400, 1000, 600, 1] and one[0]["seed"] == 0
 
 
 def test_failure_line_names_the_cause_and_the_modeled_goal_error(capsys):
