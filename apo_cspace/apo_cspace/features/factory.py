@@ -135,8 +135,11 @@ def _at_fixed_theta(table, contacts, geoms, rows_n, rows_k, theta, line_kind):
     """(feature, margin) when theta is known: a linear system in T of rank 2 (vertex) or 1 (line)."""
     n, d = eval_rows(rows_n, rows_k, np.array([theta]))
     n, d = n[0], d[0]
-    s = np.linalg.svd(n, compute_uv=False)
-    t = np.linalg.pinv(n, rcond=RANK_EPS) @ d
+    u, s, vt = np.linalg.svd(n, full_matrices=False)
+    inv = np.zeros_like(s)  # the pseudo-inverse from this one SVD, as np.linalg.pinv forms it
+    large = s > RANK_EPS * np.max(s)
+    inv[large] = 1.0 / s[large]
+    t = (vt.T @ (inv[:, None] * u.T)) @ d
     res = float(np.max(np.abs(n @ t - d)))
     if res > CONSISTENT_TOL:
         raise InfeasibleContactSet(f"{_name(contacts)}: contradictory at theta = {theta:.6f} (residual {res:.3g} m)")
