@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from apo_contacts.collision import penetration_depth
+from apo_contacts.collision import COLLISION_TOL, penetration_depth
 from apo_contacts.contacts import Contact, format_contact_set, reduce_contacts
 from apo_contacts.detect import detect_pairs, true_contacts
 from apo_contacts.features import FeatureTable
@@ -34,6 +34,14 @@ PUSH_BAND = 5e-4  # m: how far a penetrating sample may move onto the surface it
 TRANSITION_REACH = 0.005  # m: a transition point this far from both segments' fits is not believed
 VERTEX_CONTACT_EPS = 1e-7  # m: contacts that hold exactly at a c-space vertex
 PATH_SAMPLES_PER_INTERVAL = 2
+# The path is checked as the executor checks it (apo_execution.validate): every configuration
+# on the straight interval between two samples, at most CLEAR_STEP apart (rho-weighted),
+# finer than the executor's 0.25 mm. An interval deeper than CLEAR_TOL is split at its mid
+# time on the segment's curve, at most CLEAR_SPLITS times.
+CLEAR_STEP = 5e-5  # m
+CLEAR_TOL = 1e-7  # m
+CLEAR_SPLITS = 10
+PUSH_CONTACTS = 2  # contacts a penetrating configuration may gain when pushed out
 
 
 @dataclass(frozen=True)
@@ -68,9 +76,10 @@ class Segment:
     start: np.ndarray = None
     end: np.ndarray = None
     transition_info: dict = field(default_factory=dict)
+    infeasible: dict = None  # set when the segment's path could not be kept out of the parts
 
     def to_json(self):
-        return {
+        out = {
             "contacts": [c.to_json() for c in sorted(self.state)],
             "dimension": int(self.feature.dimension),
             "feature": self.feature.kind,
@@ -81,6 +90,9 @@ class Segment:
             "t_end": float(self.t_end),
             "params": list(self.feature.param_names),
         }
+        if self.infeasible:
+            out["infeasible"] = dict(self.infeasible)
+        return out
 
 
 @dataclass
@@ -117,6 +129,7 @@ class Model:
             lines.append(
                 f"  s{k}: {s.feature.kind:<14} dim {s.feature.dimension}  obs {s.first:>4}-{s.last:<4} "
                 f"({n:>3})  {s.t_end - s.t_start:6.3f} s  {format_contact_set(s.state)}"
+                + (f"  INFEASIBLE: {s.infeasible['reason']}" if s.infeasible else "")
             )
         return lines
 
@@ -387,7 +400,8 @@ def _unwrap_like(q, ref):
 
 
 def _fit_segments(table, features, segments, t, poses, outlier, params):
-    """Corrected observations and the dense path: a pinned smooth curve on each segment's feature."""
+    """Corrected observations and the dense path: a pinned smooth curve on each segment's feature,
+    kept out of the fixed parts along every interval between its samples (_clear_path)."""
     corrected = np.empty_like(poses)
     path_parts = []
     for k, s in enumerate(segments):
@@ -396,8 +410,12 @@ def _fit_segments(table, features, segments, t, poses, outlier, params):
         dense = np.unique(np.concatenate([times, 0.5 * (times[:-1] + times[1:])]))
         curve = fit_on_feature(s.feature, t[idx], poses[idx], s.t_start, s.t_end, s.start, s.end)
         obs_q = _unwrap_like(curve(t[s.first : s.last + 1])[0], poses[s.first : s.last + 1])
-        ref = np.interp(dense, t[idx], poses[idx, 2])
-        path_q = _unwrap_like(curve(dense)[0], np.stack([ref, ref, ref], axis=1))
+
+        def on_curve(tt, curve=curve, idx=idx):
+            ref = np.interp(tt, t[idx], poses[idx, 2])
+            return _unwrap_like(curve(tt)[0], np.stack([ref, ref, ref], axis=1))
+
+        path_q = on_curve(dense)
         if s.start is not None:
             path_q[0] = s.start
         else:
@@ -408,48 +426,152 @@ def _fit_segments(table, features, segments, t, poses, outlier, params):
             s.end = path_q[-1].copy()
         obs_q = _push_out(table, features, s.state, obs_q)
         path_q = _push_out(table, features, s.state, path_q)
+        dense, path_q = _clear_path(table, features, s.state, on_curve, dense, path_q)
         corrected[s.first : s.last + 1] = obs_q
+        deepest = max(float(interval_depth(table, path_q).max(initial=0.0)),
+                      float(penetration_depth(table, obs_q).max(initial=0.0)))
+        if deepest > COLLISION_TOL:
+            s.infeasible = {"reason": f"path penetrates a fixed part by {1e3 * deepest:.3f} mm and no "
+                                      f"configuration in contact nearby removes it",
+                            "penetration_m": deepest}
         rows = np.column_stack([dense, path_q])
         path_parts.append(rows if k == 0 else rows[1:])
     return corrected, np.concatenate(path_parts)
 
 
+def interval_depth(table, q, step=CLEAR_STEP):
+    """Deepest penetration (m) along each interval (M - 1,) of the piecewise-linear path q (M, 3).
+
+    The executor's notion (apo_execution.validate.densify): configurations on the straight
+    interval at most ``step`` apart in the rho-weighted metric, both ends included.
+    """
+    q = np.asarray(q, dtype=float)
+    if len(q) < 2:
+        return np.zeros(0)
+    d = np.diff(q, axis=0)
+    length = np.sqrt(d[:, 0] ** 2 + d[:, 1] ** 2 + (table.m_radius * d[:, 2]) ** 2)
+    n = np.maximum(1, np.ceil(length / step).astype(int))
+    owner = np.repeat(np.arange(len(d)), n + 1)
+    frac = np.concatenate([np.arange(k + 1) / k for k in n])
+    depth = penetration_depth(table, q[owner] + frac[:, None] * d[owner])
+    out = np.zeros(len(d))
+    np.maximum.at(out, owner, depth)
+    return out
+
+
+def _clear_path(table, features, state, on_curve, times, q, tol=CLEAR_TOL):
+    """Samples (times, q) of a segment's path with every interval that cuts into a part split.
+
+    A straight interval between two samples that each at most touch can still cut a corner
+    of a part (a free approach passing a hole's edge, a curve bending into the next wall).
+    Such an interval gets one more sample (_split_point) until it is clear or CLEAR_SPLITS
+    halvings were made.
+    """
+    for _ in range(CLEAR_SPLITS):
+        bad = np.flatnonzero(interval_depth(table, q) > tol)
+        if not len(bad):
+            break
+        held = true_contacts(table, q[np.unique(np.concatenate([bad, bad + 1]))], eps=VERTEX_CONTACT_EPS)
+        held = dict(zip(np.unique(np.concatenate([bad, bad + 1])), held, strict=True))
+        new_t, new_q = [], []
+        for i in bad:
+            tm, qm = _split_point(table, features, state, on_curve, times[i : i + 2], q[i : i + 2],
+                                  held[i] - state, held[i + 1] - state)
+            new_t.append(tm)
+            new_q.append(qm)
+        order = np.argsort(np.concatenate([times, new_t]), kind="stable")
+        times = np.concatenate([times, new_t])[order]
+        q = np.concatenate([q, new_q])[order]
+    return times, q
+
+
+def _split_point(table, features, state, on_curve, tt, qq, held_a, held_b):
+    """(time, configuration) splitting the interval qq (2, 3) at times tt (2,) that cuts a part.
+
+    Both ends make a contact the segment's state does not: when it is the same one, the
+    interval's midpoint moved onto that contact (the path slides along it); when they
+    differ (one end pushed onto a hole's top face, the other onto its wall), the nearest
+    configuration making both (the corner the path must go round). Otherwise, or when
+    that point penetrates, the curve at the mid time, pushed out. The time of a point
+    between the ends is proportional to its distance from them.
+    """
+    mid = 0.5 * (qq[0] + qq[1])
+    extra = (held_a & held_b) or (held_a | held_b if held_a and held_b else frozenset())
+    if extra:
+        try:
+            feat = features.get(reduce_contacts(state | extra, table))
+            cand = nearest(feat, mid[None])
+        except InfeasibleContactSet:
+            cand = None
+        if cand is not None and penetration_depth(table, cand)[0] <= PENETRATION_TOL:
+            da, db = config_distance(np.repeat(cand, 2, axis=0), qq, table.m_radius)
+            if da > 1e-12 and db > 1e-12 and da + db <= 2.0 * PUSH_BAND + 2.0 * float(
+                    config_distance(qq[:1], qq[1:], table.m_radius)[0]):
+                w = float(np.clip(da / (da + db), 0.05, 0.95))
+                return tt[0] + w * (tt[1] - tt[0]), _unwrap_like(cand[0], qq[0])
+    tm = 0.5 * (tt[0] + tt[1])
+    return tm, _push_out(table, features, state, on_curve(np.array([tm])))[0]
+
+
 def _push_out(table, features, state, q, tol=PENETRATION_TOL):
     """Configurations q (M, 3) of a segment, those that penetrate moved onto the contact they make.
 
-    A fitted curve can overshoot a few micrometres into the surface the next segment
-    touches. Such a sample is replaced by the nearest configuration on the feature of the
-    segment's contacts plus the penetrating pair: it then touches that surface exactly and
-    still lies on its own segment's feature (which contains that intersection).
+    A fitted curve can overshoot into the surface the next segment touches, or a free
+    approach cut a hole's edge. Such a sample is replaced by the nearest configuration on
+    the feature of the segment's contacts plus the penetrating pair (plus, if that still
+    penetrates, one more): it then touches that surface exactly and still lies on its own
+    segment's feature (which contains that intersection). It may move PUSH_BAND plus twice
+    its depth; a sample with no such configuration is left as it is.
     """
     pen = penetration_depth(table, q)
     bad = np.flatnonzero(pen > tol)
     if not len(bad):
         return q
     q = q.copy()
-    loose = Tolerances(ve=PUSH_BAND, vv=PUSH_BAND, ee_angle=1e-3, ee_offset=PUSH_BAND)
-    for i, pairs in zip(bad, detect_pairs(table, q[bad], loose), strict=True):
-        best = None
-        for c in pairs:
-            if c in state:
-                continue
-            try:
-                feat = features.get(reduce_contacts(state | {c}, table))
-            except InfeasibleContactSet:
-                continue
-            cand = nearest(feat, q[i : i + 1])
-            d = float(config_distance(cand, q[i : i + 1], table.m_radius)[0])
-            if d <= PUSH_BAND and penetration_depth(table, cand)[0] <= tol and (best is None or d < best[0]):
-                best = (d, cand[0])
+    for i in bad:
+        band = PUSH_BAND + 2.0 * float(pen[i])
+        best = _push_one(table, features, state, q[i : i + 1], q[i : i + 1], band, tol, PUSH_CONTACTS)
         if best is not None:
             q[i] = best[1]
     return q
 
 
+def _push_one(table, features, state, q, origin, band, tol, gains):
+    """(distance from origin, configuration) nearest to ``origin`` on the feature of ``state``
+    plus up to ``gains`` contacts detected at q (1, 3) that does not penetrate; or None."""
+    loose = Tolerances(ve=band, vv=band, ee_angle=1e-3, ee_offset=band)
+    best, deeper = None, []
+    for c in detect_pairs(table, q, loose)[0]:
+        if c in state:
+            continue
+        try:
+            grown = reduce_contacts(state | {c}, table)
+            feat = features.get(grown)
+        except InfeasibleContactSet:
+            continue
+        cand = nearest(feat, origin)
+        d = float(config_distance(cand, origin, table.m_radius)[0])
+        if d > band:
+            continue
+        if penetration_depth(table, cand)[0] <= tol:
+            if best is None or d < best[0]:
+                best = (d, cand[0])
+        elif gains > 1:
+            deeper.append((d, grown, cand))
+    if best is None:
+        for _, grown, cand in sorted(deeper, key=lambda e: e[0]):
+            got = _push_one(table, features, grown, cand, origin, band, tol, gains - 1)
+            if got is not None and (best is None or got[0] < best[0]):
+                best = got
+    return best
+
+
 def max_penetration(scene, model):
-    """Deepest penetration (m) of the model's path samples and corrected observations."""
+    """Deepest penetration (m) of the model's path (its samples and every interval between
+    them, as the executor checks it) and of its corrected observations."""
     table = FeatureTable(scene)
-    return float(max(penetration_depth(table, model.path[:, 1:]).max(), penetration_depth(table, model.corrected).max()))
+    return float(max(interval_depth(table, model.path[:, 1:]).max(initial=0.0),
+                     penetration_depth(table, model.corrected).max()))
 
 
 def contacts_from_json(items):
