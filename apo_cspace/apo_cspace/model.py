@@ -39,7 +39,7 @@ PATH_SAMPLES_PER_INTERVAL = 2
 # finer than the executor's 0.25 mm. An interval deeper than CLEAR_TOL is split at its mid
 # time on the segment's curve, at most CLEAR_SPLITS times.
 CLEAR_STEP = 5e-5  # m
-CLEAR_TOL = 1e-7  # m
+CLEAR_TOL = 5e-7  # m
 CLEAR_SPLITS = 10
 PUSH_CONTACTS = 2  # contacts a penetrating configuration may gain when pushed out
 
@@ -464,53 +464,56 @@ def _clear_path(table, features, state, on_curve, times, q, tol=CLEAR_TOL):
 
     A straight interval between two samples that each at most touch can still cut a corner
     of a part (a free approach passing a hole's edge, a curve bending into the next wall).
-    Such an interval gets one more sample (_split_point) until it is clear or CLEAR_SPLITS
-    halvings were made.
+    Such an interval gets one more sample (_contact_split, else the curve at its mid time,
+    pushed out) until it is clear or CLEAR_SPLITS halvings were made.
     """
     for _ in range(CLEAR_SPLITS):
         bad = np.flatnonzero(interval_depth(table, q) > tol)
         if not len(bad):
             break
-        held = true_contacts(table, q[np.unique(np.concatenate([bad, bad + 1]))], eps=VERTEX_CONTACT_EPS)
-        held = dict(zip(np.unique(np.concatenate([bad, bad + 1])), held, strict=True))
-        new_t, new_q = [], []
-        for i in bad:
-            tm, qm = _split_point(table, features, state, on_curve, times[i : i + 2], q[i : i + 2],
-                                  held[i] - state, held[i + 1] - state)
-            new_t.append(tm)
-            new_q.append(qm)
+        ends = np.unique(np.concatenate([bad, bad + 1]))
+        held = dict(zip(ends, true_contacts(table, q[ends], eps=VERTEX_CONTACT_EPS), strict=True))
+        new_t = 0.5 * (times[bad] + times[bad + 1])
+        new_q = np.full((len(bad), 3), np.nan)
+        for j, i in enumerate(bad):
+            got = _contact_split(table, features, state, times[i : i + 2], q[i : i + 2],
+                                 held[i] - state, held[i + 1] - state)
+            if got is not None:
+                new_t[j], new_q[j] = got
+        rest = np.flatnonzero(np.isnan(new_q[:, 0]))
+        if len(rest):
+            new_q[rest] = _push_out(table, features, state, on_curve(new_t[rest]))
         order = np.argsort(np.concatenate([times, new_t]), kind="stable")
         times = np.concatenate([times, new_t])[order]
         q = np.concatenate([q, new_q])[order]
     return times, q
 
 
-def _split_point(table, features, state, on_curve, tt, qq, held_a, held_b):
-    """(time, configuration) splitting the interval qq (2, 3) at times tt (2,) that cuts a part.
+def _contact_split(table, features, state, tt, qq, held_a, held_b):
+    """(time, configuration) splitting an interval qq (2, 3) at times tt (2,) by contact, or None.
 
     Both ends make a contact the segment's state does not: when it is the same one, the
     interval's midpoint moved onto that contact (the path slides along it); when they
     differ (one end pushed onto a hole's top face, the other onto its wall), the nearest
-    configuration making both (the corner the path must go round). Otherwise, or when
-    that point penetrates, the curve at the mid time, pushed out. The time of a point
-    between the ends is proportional to its distance from them.
+    configuration making both (the corner the path must go round). Its time is
+    proportional to its distance from the two ends. None when neither applies or that
+    point penetrates (the caller then splits the curve at the mid time).
     """
-    mid = 0.5 * (qq[0] + qq[1])
     extra = (held_a & held_b) or (held_a | held_b if held_a and held_b else frozenset())
-    if extra:
-        try:
-            feat = features.get(reduce_contacts(state | extra, table))
-            cand = nearest(feat, mid[None])
-        except InfeasibleContactSet:
-            cand = None
-        if cand is not None and penetration_depth(table, cand)[0] <= PENETRATION_TOL:
-            da, db = config_distance(np.repeat(cand, 2, axis=0), qq, table.m_radius)
-            if da > 1e-12 and db > 1e-12 and da + db <= 2.0 * PUSH_BAND + 2.0 * float(
-                    config_distance(qq[:1], qq[1:], table.m_radius)[0]):
-                w = float(np.clip(da / (da + db), 0.05, 0.95))
-                return tt[0] + w * (tt[1] - tt[0]), _unwrap_like(cand[0], qq[0])
-    tm = 0.5 * (tt[0] + tt[1])
-    return tm, _push_out(table, features, state, on_curve(np.array([tm])))[0]
+    if not extra:
+        return None
+    try:
+        cand = nearest(features.get(reduce_contacts(state | extra, table)), 0.5 * (qq[:1] + qq[1:]))
+    except InfeasibleContactSet:
+        return None
+    if penetration_depth(table, cand)[0] > PENETRATION_TOL:
+        return None
+    da, db = config_distance(np.repeat(cand, 2, axis=0), qq, table.m_radius)
+    span = float(config_distance(qq[:1], qq[1:], table.m_radius)[0])
+    if min(da, db) <= 1e-12 or da + db > 2.0 * (PUSH_BAND + span):
+        return None
+    w = float(np.clip(da / (da + db), 0.05, 0.95))
+    return tt[0] + w * (tt[1] - tt[0]), _unwrap_like(cand[0], qq[0])
 
 
 def _push_out(table, features, state, q, tol=PENETRATION_TOL):
