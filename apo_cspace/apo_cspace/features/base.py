@@ -137,4 +137,8 @@ def nearest_branch(feature, poses):
 def trig(theta):
     """(N, 3) array [1, cos theta, sin theta] that every coefficient form multiplies."""
     theta = np.asarray(theta, dtype=float).reshape(-1)
-    return np.stack([np.ones_like(theta), np.cos(theta), np.sin(theta)], axis=1)
+    out = np.empty((len(theta), 3))  # filled column by column: np.stack costs more than the trig on a few thetas
+    out[:, 0] = 1.0
+    out[:, 1] = np.cos(theta)
+    out[:, 2] = np.sin(theta)
+    return out

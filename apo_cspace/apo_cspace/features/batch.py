@@ -14,7 +14,7 @@ iteration stops.
 
 import numpy as np
 
-from apo_cspace.features.base import wrap
+from apo_cspace.features.base import trig, wrap
 from apo_cspace.features.edges import DET_FLOOR, FixedThetaLine, ThetaEdge
 from apo_cspace.features.facets import Facet
 from apo_cspace.features.free import FreeSpace
@@ -72,8 +72,7 @@ def _group(f):
     return ("other", type(f))
 
 
-def _trig(theta):
-    return np.stack([np.ones_like(theta), np.cos(theta), np.sin(theta)], axis=1)
+_trig = trig
 
 
 def _facet_project(feats, local, q):
