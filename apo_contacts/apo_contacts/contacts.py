@@ -1,5 +1,6 @@
 """Contacts between features, their names (formats.md) and the reduced contact set."""
 
+import weakref
 from dataclasses import dataclass
 
 KINDS = ("ve", "ev", "vv", "ee")
@@ -38,14 +39,36 @@ def reduce_contacts(contacts, table):
     """
     kept = set(contacts)
     for c in [c for c in kept if c.kind == "ee"]:
+        kept -= implied_contacts(c, table)
+    for c in [c for c in kept if c.kind == "vv"]:
+        kept -= implied_contacts(c, table)
+    return frozenset(kept)
+
+
+_IMPLIED = weakref.WeakKeyDictionary()  # FeatureTable -> {ee or vv Contact: the contacts it implies}
+
+
+def implied_contacts(c, table):
+    """The contacts an ee or vv contact implies (its end / incident ones), a set kept per table."""
+    memo = _IMPLIED.get(table)
+    if memo is None:
+        memo = _IMPLIED[table] = {}
+    hit = memo.get(c)
+    if hit is None:
+        hit = memo[c] = frozenset(_implied(c, table))
+    return hit
+
+
+def _implied(c, table):
+    if c.kind == "ee":
         mv = table.moving_edge_vertices(c.moving)
         fv = table.fixed_edge_vertices(c.fixed)
         implied = {Contact("ve", v, c.fixed) for v in mv}
         implied |= {Contact("ev", c.moving, v) for v in fv}
         implied |= {Contact("vv", a, b) for a in mv for b in fv}
-        kept -= implied
-    for c in [c for c in kept if c.kind == "vv"]:
+        return implied
+    if c.kind == "vv":
         implied = {Contact("ve", c.moving, e) for e in table.fixed_vertex_edges(c.fixed)}
         implied |= {Contact("ev", e, c.fixed) for e in table.moving_vertex_edges(c.moving)}
-        kept -= implied
-    return frozenset(kept)
+        return implied
+    return set()

@@ -45,3 +45,22 @@ def test_format(hole):
     assert format_contact_set(frozenset()) == "free"
     s = {C("ve", "peg/v0", "left/e1"), C("ee", "peg/e0", "floor/e2")}
     assert format_contact_set(s) == "{ee:peg/e0|floor/e2, ve:peg/v0|left/e1}"
+
+
+def test_implied_contacts_memoised_per_table(hole):
+    from apo_contacts.contacts import implied_contacts
+
+    ee = C("ee", "peg/e0", "right/e2")
+    first = implied_contacts(ee, hole)
+    assert first == {
+        C("ve", "peg/v0", "right/e2"), C("ve", "peg/v1", "right/e2"),
+        C("ev", "peg/e0", "right/v2"), C("ev", "peg/e0", "right/v3"),
+        C("vv", "peg/v0", "right/v2"), C("vv", "peg/v0", "right/v3"),
+        C("vv", "peg/v1", "right/v2"), C("vv", "peg/v1", "right/v3"),
+    }
+    assert implied_contacts(ee, hole) is first  # computed once per table
+    assert implied_contacts(C("vv", "peg/v0", "right/v3"), hole) == {
+        C("ve", "peg/v0", "right/e2"), C("ve", "peg/v0", "right/e3"),
+        C("ev", "peg/e3", "right/v3"), C("ev", "peg/e0", "right/v3"),
+    }
+    assert implied_contacts(C("ve", "peg/v0", "left/e1"), hole) == frozenset()
