@@ -55,10 +55,9 @@ def feature_for(table, contacts, geometry=None):
                     f"{_name(contacts)}: {fixed[0].contact} needs theta = {theta:.6f} but {g.contact} needs {g.theta_fixed:.6f}"
                 )
         return _best(contacts, [_at_fixed_theta(table, contacts, geoms, rows_n, rows_k, theta, "edge-class0")])
-    rows_n, rows_k, owner = _drop_duplicate_rows(rows_n, rows_k, owner, PROBE)
+    rows_n, rows_k, owner, n_grid = _drop_duplicate_rows(rows_n, rows_k, owner, PROBE)
     if len(rows_k) == 1:
         return Facet(table, contacts, geoms[owner[0]], geoms)
-    n_grid, _ = eval_rows(rows_n, rows_k, PROBE)
     pairs = list(combinations(range(len(rows_k)), 2))
     det_abs = {pr: _det_abs(n_grid, *pr) for pr in pairs}
     parallel = [pr for pr in pairs if det_abs[pr].max() < PARALLEL_EPS]
@@ -84,7 +83,10 @@ def _det_abs(n, i, j):
 
 
 def _drop_duplicate_rows(rows_n, rows_k, owner, grid):
-    """Remove rows that repeat another row's constraint at every theta (an implied contact)."""
+    """Remove rows that repeat another row's constraint at every theta (an implied contact).
+
+    Returns the kept rows_n, rows_k, owner and their normals on the grid (N, R, 2).
+    """
     n_grid, d_grid = eval_rows(rows_n, rows_k, grid)
     keep = []
     for r in range(len(rows_k)):
@@ -97,7 +99,7 @@ def _drop_duplicate_rows(rows_n, rows_k, owner, grid):
                 break
         if not dup:
             keep.append(r)
-    return rows_n[keep], rows_k[keep], [owner[r] for r in keep]
+    return rows_n[keep], rows_k[keep], [owner[r] for r in keep], n_grid[:, keep]
 
 
 def _name(contacts):
@@ -137,7 +139,7 @@ def _at_fixed_theta(table, contacts, geoms, rows_n, rows_k, theta, line_kind):
     n, d = n[0], d[0]
     u, s, vt = np.linalg.svd(n, full_matrices=False)
     inv = np.zeros_like(s)  # the pseudo-inverse from this one SVD, as np.linalg.pinv forms it
-    large = s > RANK_EPS * np.max(s)
+    large = s > RANK_EPS * s[0]  # singular values come sorted, largest first
     inv[large] = 1.0 / s[large]
     t = (vt.T @ (inv[:, None] * u.T)) @ d
     res = float(np.max(np.abs(n @ t - d)))
