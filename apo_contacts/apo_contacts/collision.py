@@ -132,6 +132,15 @@ def penetration_depth(table, poses):
     return depth
 
 
+def clearance(table, poses):
+    """Distance (N,) in metres between the moving part at each pose and the fixed parts
+    (0 where they touch or overlap)."""
+    q = np.atleast_2d(np.asarray(poses, dtype=float))
+    if q.ndim != 2 or q.shape[1] != 3 or not np.all(np.isfinite(q)):
+        raise ValueError(f"poses must be finite (N, 3), got shape {q.shape}")
+    return shapely.distance(_shapes(table).fixed, shapely.polygons(table.world_moving_vertices(q)))
+
+
 def collides(table, poses, tol=COLLISION_TOL):
     """True (N,) where the moving part penetrates a fixed part deeper than ``tol`` metres."""
     return penetration_depth(table, poses) > tol

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from apo_contacts.collision import COLLISION_TOL, penetration_depth
+from apo_contacts.collision import COLLISION_TOL, clearance, penetration_depth
 from apo_contacts.contacts import Contact, format_contact_set, reduce_contacts
 from apo_contacts.detect import detect_pairs, true_contacts
 from apo_contacts.features import FeatureTable
@@ -449,13 +449,21 @@ def interval_depth(table, q, step=CLEAR_STEP):
     if len(q) < 2:
         return np.zeros(0)
     d = np.diff(q, axis=0)
+    out = np.zeros(len(d))
+    # No point of the part moves farther than |dxy| + r |dtheta| along an interval, so one
+    # whose end clearances add up to more than that touches nothing: skip densifying it.
+    clear = clearance(table, q)
+    sweep = np.hypot(d[:, 0], d[:, 1]) + table.m_radius * np.abs(d[:, 2])
+    near = np.flatnonzero(clear[:-1] + clear[1:] <= sweep)
+    if not len(near):
+        return out
+    d = d[near]
     length = np.sqrt(d[:, 0] ** 2 + d[:, 1] ** 2 + (table.m_radius * d[:, 2]) ** 2)
     n = np.maximum(1, np.ceil(length / step).astype(int))
     owner = np.repeat(np.arange(len(d)), n + 1)
     frac = np.concatenate([np.arange(k + 1) / k for k in n])
-    depth = penetration_depth(table, q[owner] + frac[:, None] * d[owner])
-    out = np.zeros(len(d))
-    np.maximum.at(out, owner, depth)
+    depth = penetration_depth(table, q[near][owner] + frac[:, None] * d[owner])
+    np.maximum.at(out, near[owner], depth)
     return out
 
 
