@@ -12,8 +12,8 @@ from apo_contacts.cli_bench import machine_line
 def register(parser):
     """Modeling engine: contact accuracy, error reduction, penetration and ms per observation."""
     parser.add_argument("--frames", type=int, nargs="+", default=[64, 400])
-    parser.add_argument("--repeats", type=int, default=7, help="timed runs per case (median reported)")
-    parser.add_argument("--seeds", type=int, default=3, help="noise draws per case (accuracy averaged)")
+    parser.add_argument("--repeats", type=int, default=5, help="timed runs per case (median reported)")
+    parser.add_argument("--seeds", type=int, default=10, help="noise draws per case (accuracy averaged; sequence right counted)")
     parser.add_argument("--scenes", nargs="+", default=None, help="builtin scene names (default: all)")
     parser.add_argument("--sigma-xy", type=float, default=0.0005)
     parser.add_argument("--sigma-theta-deg", type=float, default=0.3)
