@@ -26,7 +26,7 @@ from apo_cspace.intersect import transition_point
 from apo_cspace.nearest import nearest
 from apo_cspace.numeric import config_distance
 from apo_cspace.pathfit import fit_chain, fit_on_feature
-from apo_cspace.segment import SegmentParams, segment
+from apo_cspace.segment import SegmentParams, segment, transition_steps
 from apo_cspace.select import FREE, SelectionParams, score_candidates
 
 PENETRATION_TOL = 1e-9  # m: a path sample deeper than this is pushed out onto the surface
@@ -179,8 +179,9 @@ def build_model(scene, t, poses, params=None, progress=None, candidates=None):
         cands = candidates
     timing["select_s"] = time.perf_counter() - clock - sum(timing.values())
     report("selection", n, n)
-    seg = segment(cands, n, params.segmentation)
-    seg = _with_neighbour_states(seg, cands.states, table, features, poses, params)
+    steps = _transition_steps(table, features, cands.states)
+    seg = segment(cands, n, params.segmentation, steps)
+    seg = _with_neighbour_states(seg, cands.states, table, features, poses, params, steps)
     window = n // params.boundary_frames if params.boundary_frames else 0
     transit = max(1, n // params.transit_frames) if params.transit_frames else 0
     runs = drop_transit_runs(seg.runs, transit)
@@ -208,10 +209,35 @@ def build_model(scene, t, poses, params=None, progress=None, candidates=None):
     return Model(scene.name, t, poses, corrected, labels, seg.outlier, distance, segments, path, timing)
 
 
+def _transition_steps(table, features, states):
+    """Contact events of each change between the candidate states (segment.transition_steps)."""
+    return transition_steps(states, lambda cs: _implied(table, cs),
+                            lambda a, b: _features_meet(table, features, a, b))
+
+
+def _features_meet(table, features, a, b):
+    """True if some configuration makes both contact sets a and b: the feature of their
+    union exists (sets differing in two ve or ev contacts that together can only hold as
+    a vv or ee contact meet where that one holds)."""
+    from apo_cspace.select import restates_ee_or_vv
+
+    union = list(a | b)  # not reduced: an ee contact "implies" the vv at its ends
+    pairs = [(x, y) for i, x in enumerate(union) for y in union[i + 1:]]
+    if any(restates_ee_or_vv(x, y, table) for x, y in pairs):
+        # the common contacts plus the vv or ee contact the two differing ones make
+        lost, gained = a - b, b - a
+        return len(lost) == len(gained) == 1 and restates_ee_or_vv(*lost, *gained, table)
+    try:
+        features.get(frozenset(union))
+    except InfeasibleContactSet:
+        return False
+    return True
+
+
 NEIGHBOUR_PASSES = 3
 
 
-def _with_neighbour_states(seg, states, table, features, poses, params):
+def _with_neighbour_states(seg, states, table, features, poses, params, steps=None):
     """The segmentation again once every run's frames are also scored for its neighbours' states.
 
     A contact set is a candidate only near frames where its pairs were detected, so a run
@@ -249,7 +275,7 @@ def _with_neighbour_states(seg, states, table, features, poses, params):
                 grew = True
         if not grew:
             break
-        new = segment_costs(cost, params.segmentation)
+        new = segment_costs(cost, params.segmentation, steps)
         if new.runs == seg.runs:
             return new
         seg = new
@@ -654,7 +680,8 @@ class IncrementalModeler:
                     else:
                         row.pop(sid, None)
         cands = self._candidates()
-        labels = viterbi(cost_matrix(cands, i + 1), self.params.segmentation)
+        steps = _transition_steps(self.table, self.features, cands.states)
+        labels = viterbi(cost_matrix(cands, i + 1), self.params.segmentation, steps)
         runs, start = [], 0
         for k in range(1, i + 2):
             if k == i + 1 or labels[k] != labels[start]:

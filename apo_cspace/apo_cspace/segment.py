@@ -9,6 +9,16 @@ therefore choose the whole sequence of contact states at once, minimising
 (a hidden-Markov MAP estimate with a truncated, i.e. robust, observation cost). A frame
 whose cost hits the truncation is an outlier: it keeps its segment's state, and the
 model later gives it the segment's estimate instead of its own projection.
+
+A state change is counted in contact events (``steps``, from the states' contact sets,
+see ``transition_steps``): gaining or losing contacts, one contact set contained in the
+other, is one event; a change between two sets neither of which contains the other
+that do not meet along a common boundary (from a vertex on one wall of a tight hole to an
+edge flush on the other) cannot happen in one event. The part must pass through a state that
+holds both or one that holds their common contacts, so it is two events and costs two
+switches, exactly what the Viterbi path would pay to visit that intermediate state
+explicitly. Without it, in a tight hole where both walls explain the frames equally
+well, a run on the wrong wall costs the same as the right one.
 """
 
 from dataclasses import dataclass
@@ -37,15 +47,52 @@ def cost_matrix(candidates, n):
     return cost
 
 
-def viterbi(cost, params):
-    """Minimum-cost state sequence for an (N, S) cost matrix (inf = unavailable)."""
+def transition_steps(states, implied, meet=None):
+    """(S, S) number of contact events of each state change (0 on the diagonal).
+
+    ``implied(contacts)`` is a contact set with every contact it implies (an ee contact
+    implies its vertices' ve contacts). A change is one event when one state's implied
+    set contains the other's and the larger state has at most one contact beyond it (a
+    contact made or lost; two independent contacts are not made at the same instant), or
+    when ``meet(a, b)`` says some configuration makes both (a vertex sliding over a corner
+    crosses from one facet into the next there); else it is two.
+    """
+    full = [implied(s) for s in states]
+    k = len(states)
+    steps = np.full((k, k), 2, dtype=np.int32)
+    for a in range(k):
+        for b in range(a + 1, k):
+            lo, hi = (a, b) if len(full[a]) <= len(full[b]) else (b, a)
+            if full[lo] <= full[hi]:
+                one = len(states[hi] - full[lo]) <= 1  # two contacts made at once are two events
+            else:
+                one = meet is not None and meet(states[a], states[b])
+            if one:
+                steps[a, b] = steps[b, a] = 1
+        steps[a, a] = 0
+    return steps
+
+
+def viterbi(cost, params, steps=None):
+    """Minimum-cost state sequence for an (N, S) cost matrix (inf = unavailable).
+
+    ``steps`` (S, S): contact events of each state change (transition_steps); None = one each.
+    """
     n, s = cost.shape
     robust = np.minimum(cost, params.outlier_cost)
     acc = robust[0].copy()
     back = np.zeros((n, s), dtype=np.int32)
+    if steps is not None:
+        w = params.switch_cost * np.asarray(steps, dtype=float)
+        np.fill_diagonal(w, np.inf)  # staying is the `stay` branch
     for i in range(1, n):
-        best = int(np.argmin(acc))
-        switch = acc[best] + params.switch_cost
+        if steps is None:
+            best = np.full(s, int(np.argmin(acc)))
+            switch = acc[best] + params.switch_cost
+        else:
+            via = acc[:, None] + w  # via[j, k]: from state j into state k
+            best = np.argmin(via, axis=0)
+            switch = via[best, np.arange(s)]
         stay = acc
         use_switch = switch < stay
         back[i] = np.where(use_switch, best, np.arange(s))
@@ -57,15 +104,15 @@ def viterbi(cost, params):
     return labels
 
 
-def segment(candidates, n, params=SegmentParams()):
-    """Segment n observations from their candidate costs."""
-    return segment_costs(cost_matrix(candidates, n), params)
+def segment(candidates, n, params=SegmentParams(), steps=None):
+    """Segment n observations from their candidate costs (steps: see viterbi)."""
+    return segment_costs(cost_matrix(candidates, n), params, steps)
 
 
-def segment_costs(cost, params=SegmentParams()):
+def segment_costs(cost, params=SegmentParams(), steps=None):
     """Segment observations from a dense (N, S) cost matrix (inf = not a candidate)."""
     n = len(cost)
-    labels = viterbi(cost, params)
+    labels = viterbi(cost, params, steps)
     outlier = cost[np.arange(n), labels] >= params.outlier_cost
     runs = []
     start = 0
