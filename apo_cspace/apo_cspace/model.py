@@ -216,22 +216,41 @@ def _transition_steps(table, features, states):
 
 
 def _features_meet(table, features, a, b):
-    """True if some configuration makes both contact sets a and b: the feature of their
-    union exists (sets differing in two ve or ev contacts that together can only hold as
-    a vv or ee contact meet where that one holds)."""
+    """True if the part can pass from contact set a to b in one event: they differ in one
+    contact point moving onto neighbouring elements (a vertex sliding over a corner, a
+    vertex on a vertex turning flush), and some configuration makes both (the feature of
+    their union exists). Two contacts at different places, one lost as the other is made
+    (one wall of a hole for the other), are two events even where both can hold."""
     from apo_cspace.select import restates_ee_or_vv
 
+    lost, gained = a - b, b - a
+    if not (len(lost) == len(gained) == 1 and _same_place(table, *lost, *gained)):
+        return False
     union = list(a | b)  # not reduced: an ee contact "implies" the vv at its ends
-    pairs = [(x, y) for i, x in enumerate(union) for y in union[i + 1:]]
-    if any(restates_ee_or_vv(x, y, table) for x, y in pairs):
-        # the common contacts plus the vv or ee contact the two differing ones make
-        lost, gained = a - b, b - a
-        return len(lost) == len(gained) == 1 and restates_ee_or_vv(*lost, *gained, table)
+    if restates_ee_or_vv(*lost, *gained, table):
+        return True  # they meet where the vv or ee contact they make holds
+    if any(restates_ee_or_vv(x, y, table) for i, x in enumerate(union) for y in union[i + 1:]):
+        return False
     try:
         features.get(frozenset(union))
     except InfeasibleContactSet:
         return False
     return True
+
+
+def _same_place(table, c, d):
+    """True if contacts c and d are on incident elements of both parts (the same element,
+    a vertex and an edge ending there, or two edges sharing a vertex)."""
+    def incident(x, x_vertex, y, y_vertex, edge_vertices):
+        if x_vertex and y_vertex:
+            return x == y
+        if x_vertex or y_vertex:
+            v, e = (x, y) if x_vertex else (y, x)
+            return v in edge_vertices(e)
+        return x == y or bool(set(edge_vertices(x)) & set(edge_vertices(y)))
+
+    return (incident(c.moving, c.kind[0] == "v", d.moving, d.kind[0] == "v", table.moving_edge_vertices)
+            and incident(c.fixed, c.kind[1] == "v", d.fixed, d.kind[1] == "v", table.fixed_edge_vertices))
 
 
 NEIGHBOUR_PASSES = 3

@@ -24,6 +24,7 @@ RIGHT_WALL = Contact("ve", "peg/v1", "right/e3")
 RIGHT_FLUSH = Contact("ee", "peg/e1", "right/e3")
 LEFT_FLUSH = Contact("ee", "peg/e3", "left/e1")
 FLOOR = Contact("ee", "peg/e0", "floor/e2")
+LEFT_VERTEX = Contact("ve", "peg/v0", "left/e2")
 
 
 def _steps(states):
@@ -40,10 +41,12 @@ def test_events_between_peg_in_hole_states():
     assert steps[1, 3] == steps[2, 3] == 1  # a contact made or lost
     assert steps[2, 4] == 1  # the vertex's edge turns flush on its wall
     assert steps[4, 6] == 1 and steps[0, 1] == 1
-    assert steps[1, 2] == 1  # the two walls' facets meet where both hold (the tight hole)
+    assert steps[1, 2] == 2  # one wall for the other: two contact points, even where both hold
     assert steps[1, 4] == 2  # a corner of one wall to flush on the other: no configuration has both
     assert steps[4, 5] == 2 and steps[5, 6] == 2  # flush on one wall to flush on the other
     assert steps[0, 3] == 2  # two contacts are not made at the same instant
+    # the peg's vertex slides over the hole's corner and its edge then rests on that corner
+    assert _steps([{LEFT_VERTEX}, {LEFT_CORNER}])[0, 1] == 1
 
 
 def test_viterbi_charges_each_event():
