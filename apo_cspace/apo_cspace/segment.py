@@ -90,9 +90,13 @@ def viterbi(cost, params, steps=None):
             best = np.full(s, int(np.argmin(acc)))
             switch = acc[best] + params.switch_cost
         else:
-            via = acc[:, None] + w  # via[j, k]: from state j into state k
-            best = np.argmin(via, axis=0)
-            switch = via[best, np.arange(s)]
+            # only states within one switch of the best can beat its route (at most two
+            # switches into any other state), so only their rows are searched: exact
+            rows = np.flatnonzero(acc <= acc.min() + params.switch_cost)
+            via = acc[rows, None] + w[rows]  # via[r, k]: from state rows[r] into state k
+            pick = np.argmin(via, axis=0)
+            best = rows[pick]
+            switch = via[pick, np.arange(s)]
         stay = acc
         use_switch = switch < stay
         back[i] = np.where(use_switch, best, np.arange(s))
