@@ -19,10 +19,18 @@ import numpy as np
 MAX_TERMS = 8
 
 
-def fit_pinned(t, u, t0, t1, start=None, end=None):
+def fit_pinned(t, u, t0, t1, start=None, end=None, rest="auto"):
     """Fit u (K, d) observed at times t (K,) on [t0, t1]; returns a callable curve(t) -> (M, d).
 
     ``start``/``end`` pin the curve's value at t0/t1 (None = fitted from the data).
+
+    ``rest`` says whether a free end may be held at rest (zero slope there): a demonstration
+    starts and ends with the part still, and a free end fitted with that condition has a
+    fraction of the variance of a free-slope one (the slope no longer levers the end point on
+    the noise of the last frames). "auto" (default): per coordinate and free end, the rest
+    condition is the prior, kept unless an F-test against the free-slope fit rejects it at
+    REST_ALPHA (_choose) -- so an end that the data show moving keeps its slope. True: always at rest; False: never (the plain free-end fit). Pinned ends are
+    never constrained. ``curve.rest`` is (start at rest, end at rest) per coordinate.
     """
     t = np.asarray(t, dtype=float)
     u = np.asarray(u, dtype=float)
@@ -41,29 +49,46 @@ def fit_pinned(t, u, t0, t1, start=None, end=None):
         if pins[k] is not None:
             coef[k] = pins[k]
     chosen = [0] * d
+    at_rest = [(False, False)] * d
+    modes = _rest_modes(rest, pins)
     if n:
         b = basis(t)
         rhs = u - b[:, :2] @ coef[:2]
         ends = [k for k in (0, 1) if pins[k] is None]
         for j in range(d):
-            best = None
-            for terms in range(max_terms + 1):
-                cols = ends + list(range(2, 2 + terms))
-                if not cols:
-                    best = best or (np.sum(rhs[:, j] ** 2), cols, np.zeros(0))
-                    continue
-                if len(cols) >= n:
-                    break
-                a = b[:, cols]
-                sol = np.linalg.lstsq(a, rhs[:, j], rcond=None)[0]
-                rss = float(np.sum((rhs[:, j] - a @ sol) ** 2))
-                gcv = n * rss / (n - len(cols)) ** 2
-                if best is None or gcv < best[0]:
-                    best = (gcv, cols, sol)
+            cands = []
+            for mode in modes:  # the free-slope fits first: rest is tried only near their terms
+                tried = range(max_terms + 1)
+                if any(mode) and any(not any(c[3]) for c in cands):
+                    j_free = min((c for c in cands if not any(c[3])), key=lambda c: c[0])[4]
+                    tried = [j_free, j_free + 1]
+                for terms in tried:
+                    if terms > max_terms:
+                        break
+                    cols = ends + list(range(2, 2 + terms))
+                    if not any(mode):
+                        if not cols:
+                            cands.append((np.sum(rhs[:, j] ** 2), cols, np.zeros(0), mode, 0))
+                            continue
+                        if len(cols) >= n:
+                            break
+                        sol = np.linalg.lstsq(b[:, cols], rhs[:, j], rcond=None)[0]
+                        df = len(cols)
+                    else:
+                        sol, df = _rest_solve(b, rhs[:, j], cols, terms, mode, coef[:2, j], pins)
+                        if sol is None:
+                            continue
+                        if df >= n:
+                            break
+                    fit = b[:, cols] @ sol if cols else 0.0
+                    rss = float(np.sum((rhs[:, j] - fit) ** 2))
+                    cands.append((n * rss / (n - df) ** 2, cols, sol, mode, terms, rss, df))
+            best = _choose(cands, n) if cands else None
             if best is None:  # fewer points than free ends: the minimum-norm exact fit
-                best = (0.0, ends, np.linalg.lstsq(b[:, ends], rhs[:, j], rcond=None)[0])
+                best = (0.0, ends, np.linalg.lstsq(b[:, ends], rhs[:, j], rcond=None)[0], (False, False))
             coef[best[1], j] = best[2]
             chosen[j] = sum(1 for c in best[1] if c >= 2)
+            at_rest[j] = tuple(bool(m) for m in best[3])
     elif pins[0] is None or pins[1] is None:
         known = pins[0] if pins[0] is not None else pins[1]
         coef[0] = coef[1] = 0.0 if known is None else known
@@ -72,7 +97,103 @@ def fit_pinned(t, u, t0, t1, start=None, end=None):
         return basis(np.atleast_1d(tt)) @ coef
 
     curve.terms = chosen  # bubble terms chosen per coordinate (GCV)
+    curve.rest = at_rest  # (start, end) held at zero slope, per coordinate
     return curve
+
+
+REST_ALPHA = 0.05  # a free end is held at rest unless the data reject it at this level
+
+
+def _choose(cands, n):
+    """The model for one coordinate among (gcv, cols, sol, mode, terms[, rss, df]) candidates.
+
+    Without rest candidates: the least GCV. With them, rest is the prior (a demonstration
+    starts and ends still) and the free-slope fit by GCV is the alternative: the rest
+    condition is tested (F-test of the zero-slope constraint against the free fit with the same
+    terms, at REST_ALPHA) with as many bubble terms as the free fit or one more (the constraint
+    may cost one term for the same shape: an ease-out is a cubic where a free fit may take a
+    quadratic; more would let the curve hook flat in the last frame, cheaply, and bias a
+    moving end); the rest model kept is the least GCV among those the test does not reject.
+    """
+    free = [c for c in cands if not any(c[3])]
+    best_free = min(free, key=lambda c: c[0]) if free else None
+    held = [c for c in cands if any(c[3]) and len(c) > 5]
+    if not held or best_free is None or len(best_free) <= 5:
+        return best_free if best_free is not None or not held else min(held, key=lambda c: c[0])
+    j_free = best_free[4]
+    by_terms = {(c[4], c[3]): c for c in cands if len(c) > 5}
+    passed = []
+    for r in held:
+        f = by_terms.get((r[4], (False, False)))
+        if r[4] not in (j_free, j_free + 1) or f is None:
+            continue
+        q, resid_df = f[6] - r[6], n - f[6]
+        if resid_df <= 0 or q <= 0 or f[5] <= 0:
+            continue
+        if ((r[5] - f[5]) / q) / (f[5] / resid_df) <= _f_quantile(q, resid_df, REST_ALPHA):
+            passed.append(r)
+    return min(passed, key=lambda c: c[0]) if passed else best_free
+
+
+def _f_quantile(q, nu, alpha):
+    """Upper alpha quantile of F(q, nu) for q = 1 (squared t, Cornish-Fisher) or q = 2 (exact)."""
+    if q >= 2:
+        return nu / 2.0 * (alpha ** (-2.0 / nu) - 1.0)
+    z = {0.01: 2.5758293, 0.05: 1.9599640}.get(alpha)  # two-sided normal quantile
+    if z is None:
+        raise ValueError("REST_ALPHA must be 0.01 or 0.05")
+    t = (z + (z**3 + z) / (4 * nu) + (5 * z**5 + 16 * z**3 + 3 * z) / (96 * nu**2)
+         + (3 * z**7 + 19 * z**5 + 17 * z**3 - 15 * z) / (384 * nu**3))
+    return t * t
+
+
+def _rest_modes(rest, pins):
+    """Candidate (start at rest, end at rest) conditions; only free ends may be at rest."""
+    if rest is False or rest is None:
+        return [(False, False)]
+    free = [pins[0] is None, pins[1] is None]
+    if rest is True:
+        return [(free[0], free[1])]
+    if rest != "auto":
+        raise ValueError(f"rest must be 'auto', True or False, not {rest!r}")
+    return [(s, e) for s in (False, True) if s <= free[0] for e in (False, True) if e <= free[1]]
+
+
+def _rest_solve(b, y, cols, terms, mode, pinned, pins):
+    """Least squares for the coefficients ``cols`` of y ~ b[:, cols] under zero slope at the ends
+    in ``mode``; returns (solution, degrees of freedom) or (None, 0) when infeasible.
+
+    The curve's slope in s at s = 1 is b - a - sum_j c_j P_j(1) = b - a - sum_j c_j, and at
+    s = 0 it is b - a + sum_j c_j P_j(-1) = b - a + sum_j (-1)^j c_j; pinned a, b move to the
+    right-hand side. The constrained solution is the particular one plus the null space of the
+    constraints, fitted to the residual.
+    """
+    rows, h = [], []
+    for k, on in enumerate(mode):
+        if not on:
+            continue
+        g = np.zeros(2 + terms)
+        g[0], g[1] = -1.0, 1.0
+        g[2:] = -1.0 if k == 1 else (-1.0) ** np.arange(terms)
+        row = np.array([g[c] for c in cols])
+        known = sum(g[e] * pinned[e] for e in (0, 1) if pins[e] is not None)
+        rows.append(row)
+        h.append(-known)
+    c = np.array(rows).reshape(len(rows), len(cols))
+    h = np.array(h)
+    if not cols:
+        return (np.zeros(0), 0) if np.allclose(h, 0.0, atol=1e-12) else (None, 0)
+    _, sv, vt = np.linalg.svd(c)
+    rank = int(np.sum(sv > 1e-10 * max(1.0, sv.max(initial=0.0))))
+    x0 = np.linalg.lstsq(c, h, rcond=None)[0]
+    if not np.allclose(c @ x0, h, atol=1e-9 * max(1.0, float(np.abs(h).max(initial=0.0)))):
+        return None, 0
+    null = vt[rank:].T
+    df = len(cols) - rank
+    if df == 0:
+        return x0, 0
+    z = np.linalg.lstsq(b[:, cols] @ null, y - b[:, cols] @ x0, rcond=None)[0]
+    return x0 + null @ z, df
 
 
 def _basis(tt, t0, span, terms):
