@@ -250,7 +250,7 @@ def fit_chain(pieces, fixed=None):
     return out
 
 
-def fit_on_feature(feature, t, q, t0, t1, start=None, end=None):
+def fit_on_feature(feature, t, q, t0, t1, start=None, end=None, rest="auto"):
     """A smooth path on ``feature`` through observations q (K, 3) at t, pinned at start/end configs.
 
     The smooth curve is fitted in configuration space (where a demonstrated motion is
@@ -258,11 +258,13 @@ def fit_on_feature(feature, t, q, t0, t1, start=None, end=None):
     not) and each of its points is then mapped to the feature by the metric-nearest
     point, so the result lies on the feature exactly and its parameters u(t) are smooth.
     Returns curve(times) -> (configs (M, 3), params (M, d)); ``curve.terms`` are the bubble
-    terms chosen per configuration coordinate.
+    terms chosen per configuration coordinate, ``curve.rest`` the free ends held at rest
+    (``rest`` as in fit_pinned).
     """
-    space = fit_pinned(t, q, t0, t1, start, end)
+    space = fit_pinned(t, q, t0, t1, start, end, rest)
     curve = _on_feature(feature, space, q, start, end)
     curve.terms = space.terms
+    curve.rest = space.rest
     return curve
 
 
