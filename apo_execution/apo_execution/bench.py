@@ -128,19 +128,9 @@ def physics_check():
 
 def clearance_scene(clearance_m):
     """The bundled peg-in-hole scene with its hole walls moved to a total clearance."""
-    from apo_contacts.scene import scene_from_json
-    from apo_cspace.synth import load_builtin
+    from apo_cspace.synth import peg_in_hole_with_clearance
 
-    scene, _ = load_builtin("peg-in-hole")
-    d = scene.to_json()
-    peg = scene.moving.polygon
-    h = 0.5 * (peg[:, 0].max() - peg[:, 0].min() + clearance_m)
-    walls = {"left": [[-0.10, -0.05], [-h, -0.05], [-h, 0.0], [-0.10, 0.0]],
-             "right": [[h, -0.05], [0.10, -0.05], [0.10, 0.0], [h, 0.0]]}
-    for body in d["fixed"]:
-        body["polygon"] = walls.get(body["name"], body["polygon"])
-    d["name"] = f"peg-in-hole-{clearance_m * 1e3:.1f}mm"
-    return scene_from_json(d)
+    return peg_in_hole_with_clearance(clearance_m)
 
 
 def wilson(successes, n, z=Z95):

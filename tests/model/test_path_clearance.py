@@ -9,9 +9,8 @@ import pytest
 
 from apo_contacts.collision import penetration_depth
 from apo_contacts.features import FeatureTable
-from apo_contacts.scene import scene_from_json
 from apo_cspace.model import ModelParams, build_model, interval_depth, max_penetration
-from apo_cspace.synth import generate, load_builtin
+from apo_cspace.synth import generate, peg_in_hole_with_clearance
 from apo_cspace.synth.motion import motion_from_json
 
 # The wall-following insertion of `apo bench execution`'s generated grid (its data file
@@ -35,15 +34,7 @@ WALL_MOTION = {
 
 def _clearance_scene(clearance_m):
     """The bundled peg-in-hole with its hole walls moved to a total clearance (as the bench)."""
-    scene, _ = load_builtin("peg-in-hole")
-    d = scene.to_json()
-    peg = scene.moving.polygon
-    h = 0.5 * (peg[:, 0].max() - peg[:, 0].min() + clearance_m)
-    walls = {"left": [[-0.10, -0.05], [-h, -0.05], [-h, 0.0], [-0.10, 0.0]],
-             "right": [[h, -0.05], [0.10, -0.05], [0.10, 0.0], [h, 0.0]]}
-    for body in d["fixed"]:
-        body["polygon"] = walls.get(body["name"], body["polygon"])
-    return scene_from_json(d)
+    return peg_in_hole_with_clearance(clearance_m)
 
 
 def _bench_demo(clearance_mm, sigma_xy, sigma_theta, seed):

@@ -15,11 +15,10 @@ import pytest
 
 from apo_contacts.contacts import Contact
 from apo_contacts.features import FeatureTable
-from apo_contacts.scene import scene_from_json
 from apo_cspace.model import IncrementalModeler, ModelParams, _with_neighbour_states, build_model, scene_features
 from apo_cspace.segment import Segmentation, SegmentParams, segment_costs
 from apo_cspace.select import FREE, SelectionParams
-from apo_cspace.synth import generate, load_builtin
+from apo_cspace.synth import generate, peg_in_hole_with_clearance
 from apo_cspace.synth.motion import motion_from_json
 
 SIGMA_XY = 0.001
@@ -41,16 +40,7 @@ MOTION = {
 
 def _scene():
     """The bundled peg-in-hole with its walls moved to a total clearance of CLEARANCE."""
-    scene, _ = load_builtin("peg-in-hole")
-    d = scene.to_json()
-    peg = scene.moving.polygon
-    h = 0.5 * (peg[:, 0].max() - peg[:, 0].min() + CLEARANCE)
-    walls = {"left": [[-0.10, -0.05], [-h, -0.05], [-h, 0.0], [-0.10, 0.0]],
-             "right": [[h, -0.05], [0.10, -0.05], [0.10, 0.0], [h, 0.0]]}
-    for body in d["fixed"]:
-        body["polygon"] = walls.get(body["name"], body["polygon"])
-    d["name"] = "peg-in-hole-1mm"
-    return scene_from_json(d)
+    return peg_in_hole_with_clearance(CLEARANCE)
 
 
 @pytest.fixture(scope="module")

@@ -53,6 +53,22 @@ def load_builtin(name):
     return scene, load_motion(path, FeatureTable(scene))
 
 
+def peg_in_hole_with_clearance(clearance_m):
+    """The bundled peg-in-hole scene with its hole walls moved to a total clearance (m)."""
+    from apo_contacts.scene import scene_from_json
+
+    scene, _ = load_builtin("peg-in-hole")
+    d = scene.to_json()
+    peg = scene.moving.polygon
+    h = 0.5 * (peg[:, 0].max() - peg[:, 0].min() + clearance_m)
+    walls = {"left": [[-0.10, -0.05], [-h, -0.05], [-h, 0.0], [-0.10, 0.0]],
+             "right": [[h, -0.05], [0.10, -0.05], [0.10, 0.0], [h, 0.0]]}
+    for body in d["fixed"]:
+        body["polygon"] = walls.get(body["name"], body["polygon"])
+    d["name"] = f"peg-in-hole-{clearance_m * 1e3:.1f}mm"
+    return scene_from_json(d)
+
+
 def observations_csv(demo):
     """The formats.md observation CSV: t,x,y,theta, then extra columns outlier,segment."""
     seg = np.full(len(demo.t), -1)
