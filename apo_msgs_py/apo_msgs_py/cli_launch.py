@@ -43,13 +43,19 @@ def parse_params(items):
     return out
 
 
+# After the readers show on the graph, writers between two *other* nodes (tracker ->
+# contact_detector) may still be matching: on a loaded 2-core machine a 0.5 s settle lost the
+# first two poses of a demo once. A volatile reader never gets what was sent before its match.
+SETTLE_S = 2.0
+
+
 def play_proc(bag, rate, watchers=0):
     """The bag player process; it starts once the graph (and ``watchers`` extra listeners of
     ``/contacts``, such as apo demo's monitor) are subscribed, so no early pose is lost."""
     argv = [sys.executable, "-m", "apo_contacts.cli", "bag", "play", str(bag), "--clock", "--rate", str(rate),
             "--wait-for-subscribers", "/logged/peg/pose", "/tracker/peg/pose", f"/contacts:{1 + watchers}",
             "/demo/end", "/scene:2",
-            "--delay", "0.5"]
+            "--delay", str(SETTLE_S)]
     return launch.Proc("player", argv, may_exit=True)
 
 

@@ -34,7 +34,7 @@ def replay(rclpy_node, tmp_path_factory):
         s = Started()
         player = s.start(apo_argv("bag", "play", BUNDLED, "--clock", "--rate", "8", "--wait-for-subscribers",
                                   "/logged/peg/pose", "/tracker/peg/pose:2", "/contacts:2", "/demo/end",
-                                  "/scene:2", "--delay", "0.5"))
+                                  "/scene:2", "--delay", "2"))
         outputs = ("/model/json", "/model/path")
 
         def finished():
