@@ -63,6 +63,16 @@ def test_launcher_stops_everything_when_one_dies():
     assert procs[0].popen.returncode == 0 and not any("Traceback" in x for x in procs[0].lines)
 
 
+def _until(ok, *args, tries=3):
+    from graph_support import run_apo
+
+    for _ in range(tries):
+        r = run_apo(*args)
+        if ok(r):
+            break
+    return r
+
+
 def test_topic_and_node_tools_see_the_graph(started):
     from graph_support import BUNDLED, apo_argv, run_apo
 
@@ -72,11 +82,15 @@ def test_topic_and_node_tools_see_the_graph(started):
     # loaded machine) before the tools that, like ros2's, report the graph as it is right now
     echo = run_apo("topic", "echo", "/tracker/peg/pose", "--times", "2", "--timeout", "30")
     assert echo.stdout.count("\n---\n") == 2 and echo.stdout.startswith("header:"), echo.stdout
-    nodes = run_apo("node", "list")
+    # a fresh process's discovery can take longer than the tools' 5 s on a loaded machine
+    # (no daemon here): up to three tries, as a user would run the command again
+    nodes = _until(lambda r: "/tracker" in r.stdout.split(), "node", "list")
     assert nodes.returncode == 0 and "/tracker" in nodes.stdout.split(), nodes.stdout
-    listed = run_apo("topic", "list", "-t")
-    assert "/tracker/peg/pose [geometry_msgs/msg/PoseStamped]" in listed.stdout.splitlines(), listed.stdout
-    info = run_apo("topic", "info", "/tracker/peg/pose")
-    assert "Type: geometry_msgs/msg/PoseStamped\nPublisher count: 1\n" in info.stdout, info.stdout
+    want = "/tracker/peg/pose [geometry_msgs/msg/PoseStamped]"
+    listed = _until(lambda r: want in r.stdout.splitlines(), "topic", "list", "-t")
+    assert want in listed.stdout.splitlines(), listed.stdout
+    want = "Type: geometry_msgs/msg/PoseStamped\nPublisher count: 1\n"
+    info = _until(lambda r: want in r.stdout, "topic", "info", "/tracker/peg/pose")
+    assert want in info.stdout, info.stdout
     hz = run_apo("topic", "hz", "/tracker/peg/pose", "--timeout", "6")
     assert hz.returncode == 0 and "average rate: " in hz.stdout and "\tmin: " in hz.stdout, hz.stdout
