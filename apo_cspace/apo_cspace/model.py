@@ -278,20 +278,16 @@ def _with_neighbour_states(seg, states, table, features, poses, params, steps=No
     scored = np.isfinite(cost)
     for _ in range(NEIGHBOUR_PASSES):
         grew = False
-        for k, (_, a, b) in enumerate(seg.runs):
-            for j in (k - 1, k + 1):
-                if not 0 <= j < len(seg.runs):
-                    continue
-                sid = seg.runs[j][0]
-                if k not in (0, len(seg.runs) - 1):
-                    continue
-                idx = a + np.flatnonzero(~scored[a : b + 1, sid])
-                if not len(idx):
-                    continue
-                keep, c, _ = score_set(table, features, states[sid], poses[idx], params.selection)
-                cost[idx, sid] = np.where(keep, c, np.inf)
-                scored[idx, sid] = True
-                grew = True
+        last = len(seg.runs) - 1
+        for k, j in ((0, 1), (last, last - 1)) if last > 0 else ():  # the end runs, by their neighbours
+            (_, a, b), sid = seg.runs[k], seg.runs[j][0]
+            idx = a + np.flatnonzero(~scored[a : b + 1, sid])
+            if not len(idx):
+                continue
+            keep, c, _ = score_set(table, features, states[sid], poses[idx], params.selection)
+            cost[idx, sid] = np.where(keep, c, np.inf)
+            scored[idx, sid] = True
+            grew = True
         if not grew:
             break
         new = segment_costs(cost, params.segmentation, steps)
