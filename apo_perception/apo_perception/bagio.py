@@ -29,7 +29,7 @@ EXTRINSIC = "stereo/left/extrinsic_prior"  # TransformStamped world -> left opti
 WORLD, LEFT_FRAME, RIGHT_FRAME = "world", "stereo_left_optical_frame", "stereo_right_optical_frame"
 IMAGE, INFO = "sensor_msgs/msg/Image", "sensor_msgs/msg/CameraInfo"
 POSE, STRING = "geometry_msgs/msg/PoseStamped", "std_msgs/msg/String"
-CLOCK_T, TF_T = "rosgraph_msgs/msg/Clock", "tf2_msgs/msg/TFMessage"
+CLOCK_T = "rosgraph_msgs/msg/Clock"
 TRANSFORM = "geometry_msgs/msg/TransformStamped"
 
 
@@ -141,11 +141,6 @@ def transform_msg(t, parent, child, T4):
         rotation=Ty["geometry_msgs/msg/Quaternion"](x=q[0], y=q[1], z=q[2], w=q[3]),
     )
     return Ty[TRANSFORM](header=_header(t, parent), child_frame_id=child, transform=tr)
-
-
-def tf_msg(t, transforms):
-    """TFMessage of (parent, child, T_parent_child) triples."""
-    return typestore().types[TF_T](transforms=[transform_msg(t, *x) for x in transforms])
 
 
 # ---- writing ---------------------------------------------------------------------------------
