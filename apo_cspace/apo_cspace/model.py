@@ -25,7 +25,7 @@ from apo_cspace.features import FeatureCache, InfeasibleContactSet
 from apo_cspace.intersect import transition_point
 from apo_cspace.nearest import nearest
 from apo_cspace.numeric import config_distance
-from apo_cspace.pathfit import fit_chain, fit_on_feature
+from apo_cspace.pathfit import fit_chain, fit_on_feature, pooled_noise
 from apo_cspace.segment import SegmentParams, segment, transition_steps
 from apo_cspace.select import FREE, SelectionParams, score_candidates
 
@@ -195,9 +195,9 @@ def build_model(scene, t, poses, params=None, progress=None, candidates=None):
         for sid, a, b in seg.runs
     ]
     timing["segment_s"] = time.perf_counter() - clock - sum(timing.values())
-    _place_transitions(table, features, segments, t, poses, seg.outlier)
+    noise = _place_transitions(table, features, segments, t, poses, seg.outlier)
     timing["intersect_s"] = time.perf_counter() - clock - sum(timing.values())
-    corrected, path = _fit_segments(table, features, segments, t, poses, seg.outlier, params)
+    corrected, path = _fit_segments(table, features, segments, t, poses, seg.outlier, noise)
     timing["fit_s"] = time.perf_counter() - clock - sum(timing.values())
     report("path", n, n)
     labels = np.empty(n, dtype=int)
@@ -364,14 +364,20 @@ def _place_transitions(table, features, segments, t, poses, outlier):
     so a transition is placed by the frames of both of its segments, a short segment next to
     a long one mostly by the long one, instead of by two extrapolations. The chain's joint
     point is finally moved to the nearest configuration on the union feature (intersect).
+
+    Only the demonstration's two ends may be held at rest: at a transition the part moves.
+    Returns the observation noise pooled over these fits (pathfit.pooled_noise).
     """
-    smooth, terms, idxs = [], [], []
-    for s in segments:
+    smooth, terms, idxs, spaces = [], [], [], []
+    last = len(segments) - 1
+    for k, s in enumerate(segments):
         idx = np.array([i for i in range(s.first, s.last + 1) if not outlier[i]] or [s.first])
-        curve = fit_on_feature(s.feature, t[idx], poses[idx], t[s.first], t[s.last])
+        rest = ("auto" if k == 0 else False, "auto" if k == last else False)
+        curve = fit_on_feature(s.feature, t[idx], poses[idx], t[s.first], t[s.last], rest=rest)
         smooth.append(curve(t[s.first : s.last + 1])[0])
         terms.append(curve.terms)
         idxs.append(idx)
+        spaces.append(curve.space)
     meet = []
     for k in range(len(segments) - 1):
         a, b = segments[k], segments[k + 1]
@@ -394,6 +400,7 @@ def _place_transitions(table, features, segments, t, poses, outlier):
         a.end, b.start = q, q.copy()
         a.t_end, b.t_start = tau, tau
         a.transition_info = dict(info, t=tau)
+    return pooled_noise(spaces)
 
 
 def _chain_ends(segments, t, poses, idxs, terms, taus):
@@ -440,16 +447,17 @@ def _unwrap_like(q, ref):
     return q
 
 
-def _fit_segments(table, features, segments, t, poses, outlier, params):
+def _fit_segments(table, features, segments, t, poses, outlier, noise=None):
     """Corrected observations and the dense path: a pinned smooth curve on each segment's feature,
-    kept out of the fixed parts along every interval between its samples (_clear_path)."""
+    kept out of the fixed parts along every interval between its samples (_clear_path).
+    ``noise``: the pooled observation noise for the rest test of the free ends (fit_pinned)."""
     corrected = np.empty_like(poses)
     path_parts = []
     for k, s in enumerate(segments):
         idx = np.array([i for i in range(s.first, s.last + 1) if not outlier[i]] or [s.first])
         times = np.concatenate([[s.t_start], t[s.first : s.last + 1], [s.t_end]])
         dense = np.unique(np.concatenate([times, 0.5 * (times[:-1] + times[1:])]))
-        curve = fit_on_feature(s.feature, t[idx], poses[idx], s.t_start, s.t_end, s.start, s.end)
+        curve = fit_on_feature(s.feature, t[idx], poses[idx], s.t_start, s.t_end, s.start, s.end, noise=noise)
         obs_q = _unwrap_like(curve(t[s.first : s.last + 1])[0], poses[s.first : s.last + 1])
 
         def on_curve(tt, curve=curve, idx=idx):

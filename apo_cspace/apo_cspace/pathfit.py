@@ -19,18 +19,26 @@ import numpy as np
 MAX_TERMS = 8
 
 
-def fit_pinned(t, u, t0, t1, start=None, end=None, rest="auto"):
+def fit_pinned(t, u, t0, t1, start=None, end=None, rest="auto", noise=None):
     """Fit u (K, d) observed at times t (K,) on [t0, t1]; returns a callable curve(t) -> (M, d).
 
     ``start``/``end`` pin the curve's value at t0/t1 (None = fitted from the data).
 
-    ``rest`` says whether a free end may be held at rest (zero slope there): a demonstration
-    starts and ends with the part still, and a free end fitted with that condition has a
-    fraction of the variance of a free-slope one (the slope no longer levers the end point on
-    the noise of the last frames). "auto" (default): per coordinate and free end, the rest
-    condition is the prior, kept unless an F-test against the free-slope fit rejects it at
-    REST_ALPHA (_choose) -- so an end that the data show moving keeps its slope. True: always at rest; False: never (the plain free-end fit). Pinned ends are
-    never constrained. ``curve.rest`` is (start at rest, end at rest) per coordinate.
+    ``rest`` says whether a free end may be held at rest: a demonstration starts and ends
+    with the part still, and a free end fitted with that condition has a fraction of the
+    variance of a free-slope one (the slope no longer levers the end point on the noise of
+    the last frames). "auto" (default): per coordinate and free end, rest is the prior,
+    kept unless the data reject it at REST_ALPHA (_choose) -- so an end that the data show
+    moving keeps its slope. True: always at rest (zero slope); False: never (the plain
+    free-end fit); a pair gives the rule of each end (start, end). Pinned ends are never
+    constrained. ``curve.rest`` is (start at rest, end at rest) per coordinate.
+
+    ``noise`` = (variance (d,), degrees of freedom): the observation noise per coordinate
+    estimated from more data than this segment (pooled_noise of the demonstration's
+    segments). With it the models are compared by Mallows' C_p (_choose_known) rather
+    than by this fit's own residual, which on a short segment is itself noisy (a free fit
+    that happens to follow the noise closely rejected true rests). ``curve.rss`` and ``curve.df`` (per coordinate) are the chosen fit's
+    residual sum of squares and degrees of freedom, for pooling.
     """
     t = np.asarray(t, dtype=float)
     u = np.asarray(u, dtype=float)
@@ -40,72 +48,83 @@ def fit_pinned(t, u, t0, t1, start=None, end=None, rest="auto"):
     max_terms = int(min(MAX_TERMS, max(0, (n - 1) // 3)))
     pins = [None if start is None else np.asarray(start, dtype=float).reshape(d),
             None if end is None else np.asarray(end, dtype=float).reshape(d)]
-    coef = np.zeros((2 + max_terms, d))
-
-    def basis(tt):
-        return _basis(tt, t0, span, max_terms)
-
+    modes = _rest_modes(rest, pins)
+    width = max_terms + max(sum(m) for m in modes)  # a zero-slope condition gives back a term
+    coef = np.zeros((2 + width, d))
     for k in (0, 1):
         if pins[k] is not None:
             coef[k] = pins[k]
-    chosen = [0] * d
-    at_rest = [(False, False)] * d
-    modes = _rest_modes(rest, pins)
+    chosen, at_rest = [0] * d, [(False, False)] * d
+    rss_out, df_out = [0.0] * d, [0] * d
     if n:
-        b = basis(t)
+        b = _basis(t, t0, span, width)
         rhs = u - b[:, :2] @ coef[:2]
-        ends = [k for k in (0, 1) if pins[k] is None]
+        cands = _candidates(b, rhs, [k for k in (0, 1) if pins[k] is None], coef[:2], pins, modes, max_terms)
         for j in range(d):
-            cands = []
-            for mode in modes:  # the free-slope fits first: rest is tried only near their terms
-                tried = range(max_terms + 1)
-                if any(mode) and any(not any(c[3]) for c in cands):
-                    j_free = min((c for c in cands if not any(c[3])), key=lambda c: c[0])[4]
-                    tried = [j_free, j_free + 1]
-                for terms in tried:
-                    if terms > max_terms:
-                        break
-                    cols = ends + list(range(2, 2 + terms))
-                    if not any(mode):
-                        if not cols:
-                            cands.append((np.sum(rhs[:, j] ** 2), cols, np.zeros(0), mode, 0))
-                            continue
-                        if len(cols) >= n:
-                            break
-                        sol = np.linalg.lstsq(b[:, cols], rhs[:, j], rcond=None)[0]
-                        df = len(cols)
-                    else:
-                        sol, df = _rest_solve(b, rhs[:, j], cols, terms, mode, coef[:2, j], pins)
-                        if sol is None:
-                            continue
-                        if df >= n:
-                            break
-                    fit = b[:, cols] @ sol if cols else 0.0
-                    rss = float(np.sum((rhs[:, j] - fit) ** 2))
-                    cands.append((n * rss / (n - df) ** 2, cols, sol, mode, terms, rss, df))
-            best = _choose(cands, n) if cands else None
+            per = [(n * c[5][j] / (n - c[6]) ** 2, c[1], c[2][:, j], c[3], c[4], float(c[5][j]), c[6])
+                   for c in cands]
+            known = None if noise is None else (float(noise[0][j]), noise[1])
+            best = _choose(per, n, known) if per else None
             if best is None:  # fewer points than free ends: the minimum-norm exact fit
-                best = (0.0, ends, np.linalg.lstsq(b[:, ends], rhs[:, j], rcond=None)[0], (False, False))
+                ends = [k for k in (0, 1) if pins[k] is None]
+                best = (0.0, ends, np.linalg.lstsq(b[:, ends], rhs[:, j], rcond=None)[0], (0, 0), 0, 0.0, 0)
             coef[best[1], j] = best[2]
             chosen[j] = sum(1 for c in best[1] if c >= 2)
             at_rest[j] = tuple(bool(m) for m in best[3])
+            rss_out[j], df_out[j] = best[5], best[6]
     elif pins[0] is None or pins[1] is None:
         known = pins[0] if pins[0] is not None else pins[1]
         coef[0] = coef[1] = 0.0 if known is None else known
 
     def curve(tt):
-        return basis(np.atleast_1d(tt)) @ coef
+        return _basis(np.atleast_1d(tt), t0, span, width) @ coef
 
-    curve.terms = chosen  # bubble terms chosen per coordinate (GCV)
+    curve.terms = chosen  # bubble terms chosen per coordinate
     curve.rest = at_rest  # (start, end) held at zero slope, per coordinate
+    curve.rss, curve.df, curve.n = rss_out, df_out, n
     return curve
 
 
-REST_ALPHA = 0.05  # a free end is held at rest unless the data reject it at this level
+def _candidates(b, rhs, ends, hats, pins, modes, max_terms):
+    """Least-squares fits of all coordinates at once for every end condition and number of
+    bubble terms: (None, cols, solution (len(cols), d), mode, terms, rss (d,), df)."""
+    n = len(b)
+    out = []
+    for mode in modes:
+        for terms in range(max_terms + sum(mode) + 1):
+            cols = ends + list(range(2, 2 + terms))
+            if not any(mode):
+                if len(cols) >= n:
+                    break
+                sol = np.linalg.lstsq(b[:, cols], rhs, rcond=None)[0] if cols else np.zeros((0, rhs.shape[1]))
+                df = len(cols)
+            else:
+                sol, df = _constrained_solve(b, rhs, cols, terms, mode, hats, pins)
+                if sol is None:
+                    continue
+                if df >= n:
+                    break
+            fit = b[:, cols] @ sol if cols else 0.0
+            out.append((None, cols, sol, mode, terms, np.sum((rhs - fit) ** 2, axis=0), df))
+    return out
 
 
-def _choose(cands, n):
-    """The model for one coordinate among (gcv, cols, sol, mode, terms[, rss, df]) candidates.
+def pooled_noise(curves):
+    """(variance (d,), degrees of freedom) of the residuals of several fit_pinned curves pooled:
+    the observation noise per coordinate as all of a demonstration's segments show it."""
+    rss = np.sum([c.rss for c in curves], axis=0)
+    dof = np.sum([[c.n - df for df in c.df] for c in curves], axis=0)
+    if np.any(dof <= 0):
+        return None
+    return rss / dof, int(dof.min())
+
+
+REST_ALPHA = 0.05  # without a noise estimate: a free end is held at rest unless rejected at this level
+REST_ALPHA_KNOWN = 0.01  # with one (the demonstration's pooled noise): see _choose_known
+
+
+def _choose(cands, n, known=None):
+    """The model for one coordinate among (gcv, cols, sol, mode, terms, rss, df) candidates.
 
     Without rest candidates: the least GCV. With them, rest is the prior (a demonstration
     starts and ends still) and the free-slope fit by GCV is the alternative: the rest
@@ -114,17 +133,20 @@ def _choose(cands, n):
     may cost one term for the same shape: an ease-out is a cubic where a free fit may take a
     quadratic; more would let the curve hook flat in the last frame, cheaply, and bias a
     moving end); the rest model kept is the least GCV among those the test does not reject.
+    ``known`` = (variance, degrees of freedom) of the noise: _choose_known instead.
     """
+    if known is not None and known[0] > 0:
+        return _choose_known(cands, *known)
     free = [c for c in cands if not any(c[3])]
     best_free = min(free, key=lambda c: c[0]) if free else None
-    held = [c for c in cands if any(c[3]) and len(c) > 5]
-    if not held or best_free is None or len(best_free) <= 5:
+    held = [c for c in cands if any(c[3])]
+    if not held or best_free is None or not best_free[1]:
         return best_free if best_free is not None or not held else min(held, key=lambda c: c[0])
     j_free = best_free[4]
-    by_terms = {(c[4], c[3]): c for c in cands if len(c) > 5}
+    by_terms = {(c[4], c[3]): c for c in cands}
     passed = []
     for r in held:
-        f = by_terms.get((r[4], (False, False)))
+        f = by_terms.get((r[4], (0, 0)))
         if r[4] not in (j_free, j_free + 1) or f is None:
             continue
         q, resid_df = f[6] - r[6], n - f[6]
@@ -133,6 +155,26 @@ def _choose(cands, n):
         if ((r[5] - f[5]) / q) / (f[5] / resid_df) <= _f_quantile(q, resid_df, REST_ALPHA):
             passed.append(r)
     return min(passed, key=lambda c: c[0]) if passed else best_free
+
+
+def _choose_known(cands, var, dof):
+    """The candidate of least Mallows' C_p (RSS / var + 2 df) with the noise variance known,
+    each end held at rest credited the REST_ALPHA_KNOWN quantile of chi^2(1) less 2.
+
+    Against the free fit with the same terms that credit is the test _choose makes (at a
+    stricter level: the rest prior is firm at a demonstration's ends); unlike the nested
+    test it also weighs a rest fit with more terms than the free one (with its
+    condition it has the same degrees of freedom).
+    """
+    credit = _f_quantile(1, dof, REST_ALPHA_KNOWN) - 2.0
+
+    def cp(c):
+        return c[5] / var + 2.0 * c[6]
+
+    free = [c for c in cands if not any(c[3])]
+    j_free = min(free, key=cp)[4] if free else None
+    kept = [c for c in cands if not any(c[3]) or j_free is None or c[4] in (j_free, j_free + 1)]
+    return min(kept, key=lambda c: cp(c) - credit * sum(1 for m in c[3] if m))
 
 
 def _f_quantile(q, nu, alpha):
@@ -148,41 +190,50 @@ def _f_quantile(q, nu, alpha):
 
 
 def _rest_modes(rest, pins):
-    """Candidate (start at rest, end at rest) conditions; only free ends may be at rest."""
-    if rest is False or rest is None:
-        return [(False, False)]
-    free = [pins[0] is None, pins[1] is None]
-    if rest is True:
-        return [(free[0], free[1])]
-    if rest != "auto":
-        raise ValueError(f"rest must be 'auto', True or False, not {rest!r}")
-    return [(s, e) for s in (False, True) if s <= free[0] for e in (False, True) if e <= free[1]]
+    """Candidate end conditions (start, end), each 0 (free slope) or 1 (zero slope); only
+    free ends may be held at rest."""
+    rules = tuple(rest) if isinstance(rest, (tuple, list)) else (rest, rest)
+    options = []
+    for rule, pin in zip(rules, pins, strict=True):
+        if rule is False or rule is None or pin is not None:
+            options.append((0,))
+        elif rule is True:
+            options.append((1,))
+        elif rule == "auto":
+            options.append((0, 1))
+        else:
+            raise ValueError(f"rest must be 'auto', True or False, not {rule!r}")
+    return [(s, e) for s in options[0] for e in options[1]]
 
 
-def _rest_solve(b, y, cols, terms, mode, pinned, pins):
-    """Least squares for the coefficients ``cols`` of y ~ b[:, cols] under zero slope at the ends
-    in ``mode``; returns (solution, degrees of freedom) or (None, 0) when infeasible.
+def _end_rows(mode, terms):
+    """Rows over [a, b, c_0 .. c_{terms-1}] of the zero-slope conditions of ``mode``.
 
     The curve's slope in s at s = 1 is b - a - sum_j c_j P_j(1) = b - a - sum_j c_j, and at
-    s = 0 it is b - a + sum_j c_j P_j(-1) = b - a + sum_j (-1)^j c_j; pinned a, b move to the
-    right-hand side. The constrained solution is the particular one plus the null space of the
-    constraints, fitted to the residual.
+    s = 0 it is b - a + sum_j c_j P_j(-1) = b - a + sum_j (-1)^j c_j.
     """
-    rows, h = [], []
+    rows = []
     for k, on in enumerate(mode):
-        if not on:
-            continue
-        g = np.zeros(2 + terms)
-        g[0], g[1] = -1.0, 1.0
-        g[2:] = -1.0 if k == 1 else (-1.0) ** np.arange(terms)
-        row = np.array([g[c] for c in cols])
-        known = sum(g[e] * pinned[e] for e in (0, 1) if pins[e] is not None)
-        rows.append(row)
-        h.append(-known)
-    c = np.array(rows).reshape(len(rows), len(cols))
-    h = np.array(h)
+        if on:
+            g = np.zeros(2 + terms)
+            g[0], g[1] = -1.0, 1.0
+            g[2:] = -1.0 if k == 1 else (-1.0) ** np.arange(terms)
+            rows.append(g)
+    return np.array(rows).reshape(len(rows), 2 + terms)
+
+
+def _constrained_solve(b, y, cols, terms, mode, hats, pins):
+    """Least squares for the coefficients ``cols`` of y (K, d) ~ b[:, cols] under the
+    zero-slope conditions of ``mode`` (_end_rows); returns (solution (len(cols), d), degrees of
+    freedom), or (None, 0) when infeasible. Pinned end values move to the right-hand side;
+    the constrained solution is a particular one plus the constraints' null space, fitted
+    to the residual.
+    """
+    g = _end_rows(mode, terms)
+    c = g[:, cols]
+    h = -sum(np.outer(g[:, e], hats[e]) for e in (0, 1) if pins[e] is not None) * np.ones((len(g), y.shape[1]))
     if not cols:
-        return (np.zeros(0), 0) if np.allclose(h, 0.0, atol=1e-12) else (None, 0)
+        return (np.zeros((0, y.shape[1])), 0) if np.allclose(h, 0.0, atol=1e-12) else (None, 0)
     _, sv, vt = np.linalg.svd(c)
     rank = int(np.sum(sv > 1e-10 * max(1.0, sv.max(initial=0.0))))
     x0 = np.linalg.lstsq(c, h, rcond=None)[0]
@@ -250,7 +301,7 @@ def fit_chain(pieces, fixed=None):
     return out
 
 
-def fit_on_feature(feature, t, q, t0, t1, start=None, end=None, rest="auto"):
+def fit_on_feature(feature, t, q, t0, t1, start=None, end=None, rest="auto", noise=None):
     """A smooth path on ``feature`` through observations q (K, 3) at t, pinned at start/end configs.
 
     The smooth curve is fitted in configuration space (where a demonstrated motion is
@@ -259,12 +310,13 @@ def fit_on_feature(feature, t, q, t0, t1, start=None, end=None, rest="auto"):
     point, so the result lies on the feature exactly and its parameters u(t) are smooth.
     Returns curve(times) -> (configs (M, 3), params (M, d)); ``curve.terms`` are the bubble
     terms chosen per configuration coordinate, ``curve.rest`` the free ends held at rest
-    (``rest`` as in fit_pinned).
+    (``rest`` and ``noise`` as in fit_pinned); ``curve.space`` is the configuration-space fit.
     """
-    space = fit_pinned(t, q, t0, t1, start, end, rest)
+    space = fit_pinned(t, q, t0, t1, start, end, rest, noise)
     curve = _on_feature(feature, space, q, start, end)
     curve.terms = space.terms
     curve.rest = space.rest
+    curve.space = space
     return curve
 
 

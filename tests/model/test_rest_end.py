@@ -87,3 +87,42 @@ def test_f_quantiles():
     for nu, t99 in ((5, 4.0321), (10, 3.1693), (30, 2.7500)):
         assert abs(_f_quantile(1, nu, 0.01) - t99**2) < 0.02 * t99**2
     assert abs(_f_quantile(2, 10, 0.01) - 7.5594) < 1e-3
+
+
+def _end_errors_known(truth, draws=300, n=10, seed=0):
+    """End errors and rest flags of short segments fitted with the noise variance known."""
+    rng = np.random.default_rng(seed)
+    t = np.linspace(0.0, 1.0, n)
+    errs, flags = [], []
+    for _ in range(draws):
+        u = truth(t) + rng.normal(0.0, SIGMA, n)
+        curve = fit_pinned(t, u[:, None], 0.0, 1.0, start=[float(truth(0.0))], noise=([SIGMA**2], 1000))
+        errs.append(curve(1.0)[0, 0] - float(truth(1.0)))
+        flags.append(curve.rest[0][1])
+    return np.array(errs), np.array(flags)
+
+
+def test_a_known_noise_keeps_more_true_rests_on_short_segments():
+    # 10 frames: the segment's own residual is a poor variance estimate and the F-test
+    # rejects true rests; the demonstration's pooled noise does not
+    _, own = _end_errors(_ease_out, rest="auto", n=10)
+    errs, known = _end_errors_known(_ease_out)
+    assert known.mean() > own.mean()
+    assert known.mean() > 0.95
+    free, _ = _end_errors(_ease_out, rest=False, n=10)
+    assert np.sqrt(np.mean(errs**2)) < 0.85 * np.sqrt(np.mean(free**2))
+
+
+def test_a_known_noise_still_lets_a_moving_end_move():
+    errs, flags = _end_errors_known(lambda t: 0.02 * np.asarray(t))
+    assert flags.mean() < 0.1
+    assert abs(errs.mean()) < 0.15 * SIGMA
+
+
+def test_rest_rules_per_end():
+    t = np.linspace(0.0, 1.0, 15)
+    u = (0.01 * (1.0 - (1.0 - t) ** 2))[:, None]  # moving at the start, at rest at the end
+    curve = fit_pinned(t, u, 0.0, 1.0, rest=(False, True))
+    assert curve.rest == [(False, True)]
+    curve = fit_pinned(t, u, 0.0, 1.0, rest=(True, False))
+    assert curve.rest == [(True, False)]
