@@ -25,7 +25,7 @@ from apo_cspace.features import FeatureCache, InfeasibleContactSet
 from apo_cspace.intersect import transition_point
 from apo_cspace.nearest import nearest
 from apo_cspace.numeric import config_distance
-from apo_cspace.pathfit import fit_chain, fit_on_feature, pooled_noise
+from apo_cspace.pathfit import fit_chain, fit_on_feature, fit_pinned, pooled_noise
 from apo_cspace.segment import SegmentParams, segment, transition_steps
 from apo_cspace.select import FREE, SelectionParams, score_candidates
 
@@ -382,7 +382,9 @@ def _place_transitions(table, features, segments, t, poses, outlier):
     for k in range(len(segments) - 1):
         a, b = segments[k], segments[k + 1]
         meet.append(_meeting(t, smooth[k], a, smooth[k + 1], b, table.m_radius))
-    ends = _chain_ends(segments, t, poses, idxs, terms, [m[0] for m in meet])
+    noise = pooled_noise(spaces)
+    rest = _end_rests(segments, t, poses, idxs, noise, terms)
+    ends = _chain_ends(segments, t, poses, idxs, terms, [m[0] for m in meet], rest)
     for k in range(len(segments) - 1):
         a, b = segments[k], segments[k + 1]
         tau, qa, qb = meet[k]
@@ -400,11 +402,27 @@ def _place_transitions(table, features, segments, t, poses, outlier):
         a.end, b.start = q, q.copy()
         a.t_end, b.t_start = tau, tau
         a.transition_info = dict(info, t=tau)
-    return pooled_noise(spaces)
+    return noise
 
 
-def _chain_ends(segments, t, poses, idxs, terms, taus):
-    """Joint end points (K + 1, 3) of the segments' curves in configuration space (fit_chain).
+def _end_rests(segments, t, poses, idxs, noise, terms):
+    """(start (3,), end (3,)) flags: the coordinates in which the demonstration starts and ends at
+    rest, as the first and last segments' fits with the pooled noise decide it; ``terms`` of
+    those segments are updated to the ones these fits chose (a rest may need one more)."""
+    last = len(segments) - 1
+    flags = {}
+    for k in sorted({0, last}):
+        s, idx = segments[k], idxs[k]
+        rule = ("auto" if k == 0 else False, "auto" if k == last else False)
+        space = fit_pinned(t[idx], poses[idx], t[s.first], t[s.last], rest=rule, noise=noise)
+        flags[k] = space.rest
+        terms[k] = space.terms
+    return (np.array([r[0] for r in flags[0]]), np.array([r[1] for r in flags[last]]))
+
+
+def _chain_ends(segments, t, poses, idxs, terms, taus, rest=None):
+    """Joint end points (K + 1, 3) of the segments' curves in configuration space (fit_chain;
+    ``rest`` its start/end rest flags).
 
     A vertex segment does not move: both its ends are the vertex.
     """
@@ -419,7 +437,7 @@ def _chain_ends(segments, t, poses, idxs, terms, taus):
             pieces.append((np.zeros(0), np.zeros((0, 3)), bounds[k], bounds[k + 1], [0, 0, 0]))
         else:
             pieces.append((t[idx], poses[idx], bounds[k], bounds[k + 1], terms[k]))
-    return fit_chain(pieces, fixed)
+    return fit_chain(pieces, fixed, rest)
 
 
 def _meeting(t, qa_s, a, qb_s, b, rho, steps=41):

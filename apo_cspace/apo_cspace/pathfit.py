@@ -230,20 +230,26 @@ def _constrained_solve(b, y, cols, terms, mode, hats, pins):
     to the residual.
     """
     g = _end_rows(mode, terms)
-    c = g[:, cols]
     h = -sum(np.outer(g[:, e], hats[e]) for e in (0, 1) if pins[e] is not None) * np.ones((len(g), y.shape[1]))
     if not cols:
         return (np.zeros((0, y.shape[1])), 0) if np.allclose(h, 0.0, atol=1e-12) else (None, 0)
+    return _equality_lstsq(b[:, cols], y, g[:, cols], h)
+
+
+def _equality_lstsq(a, y, c, h):
+    """x minimising |a x - y| subject to c x = h (y, h may have several columns); returns
+    (x, degrees of freedom left) or (None, 0) when the constraints cannot hold. A particular
+    solution plus the constraints' null space, fitted to the residual."""
     _, sv, vt = np.linalg.svd(c)
     rank = int(np.sum(sv > 1e-10 * max(1.0, sv.max(initial=0.0))))
     x0 = np.linalg.lstsq(c, h, rcond=None)[0]
     if not np.allclose(c @ x0, h, atol=1e-9 * max(1.0, float(np.abs(h).max(initial=0.0)))):
         return None, 0
     null = vt[rank:].T
-    df = len(cols) - rank
+    df = a.shape[1] - rank
     if df == 0:
         return x0, 0
-    z = np.linalg.lstsq(b[:, cols] @ null, y - b[:, cols] @ x0, rcond=None)[0]
+    z = np.linalg.lstsq(a @ null, y - a @ x0, rcond=None)[0]
     return x0 + null @ z, df
 
 
@@ -254,7 +260,7 @@ def _basis(tt, t0, span, terms):
     return np.column_stack([1.0 - s, s, (s * (1 - s))[:, None] * bubbles])
 
 
-def fit_chain(pieces, fixed=None):
+def fit_chain(pieces, fixed=None, rest=None):
     """End points of consecutive curves fitted jointly: each piece ends where the next starts.
 
     ``pieces`` is a list of (t (K,), u (K, d), t0, t1, terms (d,)): a piece's observations, its
@@ -263,7 +269,9 @@ def fit_chain(pieces, fixed=None):
     all of them are fitted in one least-squares problem per coordinate, so an end point shared
     by a short and a long piece is placed by the data of both (weighted by how many frames each
     has) rather than by either piece's extrapolation. ``fixed`` maps end point indices to known
-    values (d,). Returns the end points (len(pieces) + 1, d).
+    values (d,). ``rest`` = (start (d,), end (d,)) flags: coordinates in which the chain's
+    first piece starts, and its last piece ends, at rest (zero slope, as fit_pinned holds a
+    demonstration's free ends). Returns the end points (len(pieces) + 1, d).
     """
     fixed = fixed or {}
     d = next(np.shape(u)[1] for _, u, *_ in pieces)
@@ -295,10 +303,40 @@ def fit_chain(pieces, fixed=None):
             rows.append(a)
             rhs.append(y)
         if free and rows:
-            sol = np.linalg.lstsq(np.concatenate(rows), np.concatenate(rhs), rcond=None)[0]
+            a, y = np.concatenate(rows), np.concatenate(rhs)
+            cons = _chain_rest_rows(pieces, j, rest, col, out, n_cols)
+            sol = None
+            if cons is not None:
+                sol = _equality_lstsq(a, y, *cons)[0]
+            if sol is None:
+                sol = np.linalg.lstsq(a, y, rcond=None)[0]
             for k in free:
                 out[k, j] = sol[col[k]]
     return out
+
+
+def _chain_rest_rows(pieces, j, rest, col, out, n_cols):
+    """(c, h) of the zero-slope conditions of fit_chain's first and last pieces in coordinate
+    j, over its unknowns (free end points, then each piece's bubble terms); None if none."""
+    if rest is None:
+        return None
+    rows, h = [], []
+    starts = np.cumsum([len(col)] + [int(p[4][j]) for p in pieces])
+    for k, end in ((0, 0), (len(pieces) - 1, 1)):
+        if not rest[end][j] or not len(pieces[k][0]):
+            continue
+        terms = int(pieces[k][4][j])
+        g = np.zeros(n_cols)
+        known = 0.0
+        for e, sign in ((k, -1.0), (k + 1, 1.0)):  # slope: b - a + the bubbles' part
+            if e in col:
+                g[col[e]] += sign
+            else:
+                known += sign * out[e, j]
+        g[starts[k] : starts[k] + terms] = -1.0 if end == 1 else (-1.0) ** np.arange(terms)
+        rows.append(g)
+        h.append(-known)
+    return (np.array(rows), np.array(h)) if rows else None
 
 
 def fit_on_feature(feature, t, q, t0, t1, start=None, end=None, rest="auto", noise=None):

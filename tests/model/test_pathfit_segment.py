@@ -63,6 +63,25 @@ def test_chain_joint_is_weighted_by_the_data_of_both_pieces():
     assert rms[0] < 0.5 * rms[1]
 
 
+def test_chain_rest_places_the_joint_before_a_stop_better():
+    # a slide into a stop: the last piece (8 frames) ends at rest; held so, the joint before
+    # it is placed with less error than with the last piece's slope free
+    rng = np.random.default_rng(4)
+    errors = []
+    for _ in range(200):
+        ta, tb = np.linspace(0, 0.95, 20), np.linspace(1.05, 1.4, 8)
+        sb = (tb - 1.0) / 0.4
+        ua = (ta + rng.normal(0, 0.02, 20))[:, None]
+        ub = (1.0 + 0.4 * (sb - 0.5 * sb**2) + rng.normal(0, 0.02, 8))[:, None]  # speed 1 -> 0
+        pieces = [(ta, ua, 0.0, 1.0, [0]), (tb, ub, 1.0, 1.4, [1])]
+        held = fit_chain(pieces, rest=(np.array([False]), np.array([True])))
+        free = fit_chain(pieces)
+        errors.append((held[1, 0] - 1.0, free[1, 0] - 1.0, held[2, 0] - 1.2, free[2, 0] - 1.2))
+    rms = np.sqrt(np.mean(np.square(errors), axis=0))
+    assert rms[0] < rms[1]
+    assert rms[2] < 0.8 * rms[3]
+
+
 def test_chain_keeps_fixed_end_points():
     t = np.linspace(0.1, 0.9, 5)
     ends = fit_chain([(t, np.c_[t, t], 0.0, 1.0, [0, 0]), (np.zeros(0), np.zeros((0, 2)), 1.0, 2.0, [0, 0])],
