@@ -7,6 +7,8 @@ touching fixed parts are not surfaces) and fixed vertices inside the moving poly
 distance the part must move back. Crossings with no vertex inside (a thin part straight
 through another) fall back on shapely: the width of the overlap region (short side of its
 minimum rotated rectangle), computed only where the interiors meet. Touching poses give 0.
+Poses a separating-axis test in numpy shows to overlap by far less than any crossing that
+counts (touching, the common case) skip shapely.
 """
 
 import weakref
@@ -16,6 +18,9 @@ import shapely
 
 COLLISION_TOL = 1e-6  # m; formats.md: no penetration beyond numerical noise
 AREA_EPS = 1e-14  # m^2; overlap areas below this are touching, not crossing
+# Poses whose overlap with the fixed parts is provably below this area (separating axes, in
+# numpy) skip GEOS: their crossing depth is 0. Far below AREA_EPS, far above rounding (~1e-18).
+SEPARATED_AREA = 0.1 * AREA_EPS
 
 _CACHE = weakref.WeakKeyDictionary()
 
@@ -35,6 +40,7 @@ class _Shapes:
         self.moving = moving
         shapely.prepare(moving)
         self.m_a, self.m_b = _segments([moving.exterior])
+        self.sat = _separation_setup(table.mv, [b.polygon for b in table.scene.fixed])
 
 
 def _segments(rings):
@@ -48,6 +54,105 @@ def _shapes(table):
     if s is None:
         s = _CACHE[table] = _Shapes(table)
     return s
+
+
+def _ccw(ring):
+    """Vertices (n, 2) of a ring without a repeated end, counter-clockwise."""
+    ring = np.asarray(ring, dtype=float)
+    if len(ring) > 1 and np.array_equal(ring[0], ring[-1]):
+        ring = ring[:-1]
+    area2 = np.sum(ring[:, 0] * np.roll(ring[:, 1], -1) - np.roll(ring[:, 0], -1) * ring[:, 1])
+    return ring if area2 >= 0 else ring[::-1]
+
+
+def _convex(ring):
+    e = np.roll(ring, -1, axis=0) - ring
+    return bool(np.all(e[:, 0] * np.roll(e[:, 1], -1) - e[:, 1] * np.roll(e[:, 0], -1) >= 0))
+
+
+def _ears(ring):
+    """Triangles (k, 3, 2) tiling a simple ccw polygon (ear clipping)."""
+    idx, out = list(range(len(ring))), []
+    while len(idx) > 3:
+        for k in range(len(idx)):
+            a, b, c = (ring[idx[(k + j) % len(idx)]] for j in (-1, 0, 1))
+            if (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]) <= 0:
+                continue  # reflex (or flat) corner: not an ear
+            tri = np.array([a, b, c])
+            others = [ring[i] for i in idx if not any(np.array_equal(ring[i], v) for v in tri)]
+            if not any(_convex_contains(tri, p) for p in others):
+                out.append(tri)
+                del idx[k]
+                break
+        else:
+            raise ValueError("polygon is not simple")
+    return out + [ring[idx]]
+
+
+def _convex_contains(ring, p):
+    e = np.roll(ring, -1, axis=0) - ring
+    return bool(np.all(e[:, 0] * (p[1] - ring[:, 1]) - e[:, 1] * (p[0] - ring[:, 0]) >= 0))
+
+
+def _outward(ring):
+    """Unit outward normals (n, 2) of a ccw ring's edges and the support value of each (n,)."""
+    e = np.roll(ring, -1, axis=0) - ring
+    n = np.column_stack([e[:, 1], -e[:, 0]]) / np.hypot(e[:, 0], e[:, 1])[:, None]
+    return n, np.sum(n * ring, axis=1)
+
+
+def _separation_setup(moving, fixed_polygons):
+    """Constant data of _separated, or None when the moving polygon is not convex.
+
+    The fixed polygons are split into convex pieces (non-convex ones into triangles), padded
+    to equal vertex and edge counts by repeating their first vertex / edge.
+    """
+    m = _ccw(moving)
+    if not _convex(m):
+        return None
+    pieces = []
+    for poly in fixed_polygons:
+        ring = _ccw(poly)
+        try:
+            pieces += [ring] if _convex(ring) else _ears(ring)
+        except ValueError:  # no ear found (collinear runs): leave every pose to GEOS
+            return None
+    size = max(len(p) for p in pieces)
+    verts = np.array([np.r_[p, np.repeat(p[:1], size - len(p), axis=0)] for p in pieces])  # (P, V, 2)
+    normals, support = zip(*(_outward(p) for p in pieces), strict=True)
+    f_n = np.array([np.r_[n, np.repeat(n[:1], size - len(n), axis=0)] for n in normals])  # (P, V, 2)
+    f_h = np.array([np.r_[h, np.repeat(h[:1], size - len(h))] for h in support])  # (P, V)
+    m_n, m_h = _outward(m)
+    box = np.stack([verts.min(axis=1), verts.max(axis=1)], axis=1)  # (P, 2 lo/hi, 2 xy)
+    diameter = max(np.hypot(*(a - b)) for a in m for b in m)
+    # A piece and the moving part separated up to ``tol`` along some axis overlap in a slab of
+    # that width inside the moving part: area <= tol * diameter, summed over the pieces.
+    tol = SEPARATED_AREA / (len(pieces) * diameter)
+    return m_n, m_h, verts, f_n, f_h, box, tol
+
+
+def _separated(sat, q, world):
+    """True (N,) where the moving part at poses q (N, 3) (world vertices (N, n, 2)) overlaps the
+    fixed parts by less than SEPARATED_AREA: every convex piece has a separating axis among
+    the coordinate axes, its own edge normals or the moving part's (a touching pair has one,
+    with gap 0)."""
+    m_n, m_h, verts, f_n, f_h, box, tol = sat
+    lo, hi = world.min(axis=1)[:, None, :], world.max(axis=1)[:, None, :]  # (N, 1, 2) against boxes (P, 2)
+    near = ~np.any((lo >= box[:, 1] - tol) | (hi <= box[:, 0] + tol), axis=2)  # (N, P)
+    k, p = np.nonzero(near)
+    if not len(k):
+        return np.ones(len(q), dtype=bool)
+    c, s = np.cos(q[k, 2])[:, None], np.sin(q[k, 2])[:, None]
+    ax, ay = c * m_n[:, 0] - s * m_n[:, 1], s * m_n[:, 0] + c * m_n[:, 1]  # moving axes in the world (K, A)
+    v = verts[p]  # (K, V, 2)
+    low = np.min(ax[:, :, None] * v[:, None, :, 0] + ay[:, :, None] * v[:, None, :, 1], axis=2)
+    apart = np.any(low >= m_h - tol + ax * q[k, 0:1] + ay * q[k, 1:2], axis=1)
+    n = f_n[p]  # (K, V, 2): the piece's axes
+    low = np.min(world[k, :, None, 0] * n[:, None, :, 0] + world[k, :, None, 1] * n[:, None, :, 1], axis=1)
+    apart |= np.any(low >= f_h[p] - tol, axis=1)
+    out = np.ones(len(q), dtype=bool)
+    out[k[~apart]] = False
+    return out
 
 
 def _distance_to_segments(p, a, b):
@@ -127,6 +232,8 @@ def penetration_depth(table, poses):
     body = np.stack([c * rx + s * ry, -s * rx + c * ry], axis=2)
     depth = _vertex_depth(shapes, world, body)
     none = np.flatnonzero(depth == 0.0)
+    if len(none) and shapes.sat is not None:  # touching or apart (the common case): no GEOS overlay
+        none = none[~_separated(shapes.sat, q[none], world[none])]
     if len(none):
         depth[none] = _crossing_depth(shapes, world[none])
     return depth

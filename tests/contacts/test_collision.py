@@ -161,3 +161,30 @@ def test_tol_and_shapes():
         penetration_depth(t, np.zeros((3, 2)))
     with pytest.raises(ValueError):
         penetration_depth(t, [[np.nan, 0.0, 0.0]])
+
+
+@pytest.mark.parametrize("name", ["hole", "uslot"])
+def test_separation_prefilter_is_a_bound(name):
+    # Poses the numpy separating-axis test settles (crossing depth 0 without GEOS) must overlap
+    # the fixed parts by less than SEPARATED_AREA; touching poses must be settled by it.
+    from apo_contacts.collision import SEPARATED_AREA, _separated, _shapes
+
+    t = TABLES[name]
+    sat = _shapes(t).sat
+    assert sat is not None
+    rng = np.random.default_rng(3)
+    poses = np.column_stack([rng.normal(0, 0.002, 400), rng.uniform(-0.06, 0.01, 400), rng.normal(0, 0.1, 400)])
+    poses = np.r_[poses, [[0.0, -0.05, 0.0], [-0.0005, -0.05, 0.0], [0.0005, -0.02, 0.0], [0.05, 0.0, 0.0],
+                          place([-0.01, 0.0], [0.0105, 0.0], 0.3), place([-0.01, 0.0], [0.05, 0.0], 0.3)]]
+    fixed = shapely.union_all([shapely.Polygon(b.polygon) for b in t.scene.fixed])
+    area = shapely.area(shapely.intersection(shapely.polygons(t.world_moving_vertices(poses)), fixed))
+    sep = _separated(sat, poses, t.world_moving_vertices(poses))
+    assert not np.any(sep & (area > SEPARATED_AREA))
+    assert np.all(sep[-6:])
+    assert 0.1 < np.mean(sep) < 0.9
+
+
+def test_separation_prefilter_needs_a_convex_moving_part():
+    from apo_contacts.collision import _shapes
+
+    assert _shapes(TABLES["lpeg"]).sat is None
