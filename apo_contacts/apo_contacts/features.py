@@ -5,10 +5,30 @@ its cw vertex is v_i, direction angle beta, outward normal n = (sin beta, -cos b
 Moving-part quantities are in the body frame, fixed-part ones in the world frame.
 """
 
+import functools
+
 import numpy as np
 import shapely
 
 SEAM_TOL = 1e-9  # a fixed vertex/edge midpoint this close to another fixed part's boundary is a seam
+
+
+def _per_name(method):
+    """A topology lookup kept per table and name: the topology never changes, and selection and
+    segmentation ask the same few thousand times per log."""
+    attr = "_memo_" + method.__name__
+
+    @functools.wraps(method)
+    def lookup(self, name):
+        memo = self.__dict__.get(attr)
+        if memo is None:
+            memo = self.__dict__[attr] = {}
+        hit = memo.get(name)
+        if hit is None:
+            hit = memo[name] = method(self, name)
+        return hit
+
+    return lookup
 
 
 class FeatureTable:
@@ -85,20 +105,24 @@ class FeatureTable:
         """('mv'|'me'|'fv'|'fe', index) of a feature name; KeyError for an unknown one."""
         return self._index[name]
 
+    @_per_name
     def moving_edge_vertices(self, edge_name):
         i = self.index(edge_name)[1]
         return (self.mv_names[self.m_start[i]], self.mv_names[self.m_end[i]])
 
+    @_per_name
     def fixed_edge_vertices(self, edge_name):
         i = self.index(edge_name)[1]
         return (self.fv_names[self.f_start[i]], self.fv_names[self.f_end[i]])
 
+    @_per_name
     def moving_vertex_edges(self, vertex_name):
         """(incoming, outgoing) edge names at a moving vertex."""
         i = self.index(vertex_name)[1]
         n = len(self.mv)
         return (self.me_names[(i - 1) % n], self.me_names[i])
 
+    @_per_name
     def fixed_vertex_edges(self, vertex_name):
         """(incoming, outgoing) edge names at a fixed vertex."""
         i = self.index(vertex_name)[1]
@@ -106,23 +130,27 @@ class FeatureTable:
         outgoing = int(np.flatnonzero(self.f_start == i)[0])
         return (self.fe_names[incoming], self.fe_names[outgoing])
 
+    @_per_name
     def moving_vertex_neighbours(self, vertex_name):
         """Names of the two moving vertices adjacent to one (the other ends of its edges)."""
         i = self.index(vertex_name)[1]
         n = len(self.mv)
         return (self.mv_names[(i - 1) % n], self.mv_names[(i + 1) % n])
 
+    @_per_name
     def fixed_vertex_neighbours(self, vertex_name):
         """Names of the fixed vertices joined to one by an edge."""
         i = self.index(vertex_name)[1]
         return tuple(self.fv_names[j] for j in np.concatenate([self.f_end[self.f_start == i], self.f_start[self.f_end == i]]))
 
+    @_per_name
     def moving_edges_adjacent(self, edge_name):
         """Names of the moving edges that share a vertex with one."""
         i = self.index(edge_name)[1]
         n = len(self.mv)
         return (self.me_names[(i - 1) % n], self.me_names[(i + 1) % n])
 
+    @_per_name
     def fixed_edges_adjacent(self, edge_name):
         """Names of the fixed edges that share a vertex with one."""
         i = self.index(edge_name)[1]

@@ -221,11 +221,12 @@ def _features_meet(table, features, a, b):
     vertex on a vertex turning flush), and some configuration makes both (the feature of
     their union exists). Two contacts at different places, one lost as the other is made
     (one wall of a hole for the other), are two events even where both can hold."""
-    from apo_cspace.select import restates_ee_or_vv
-
+    if len(a) != len(b):  # most pairs: one contact each way needs equal sizes
+        return False
     lost, gained = a - b, b - a
     if not (len(lost) == len(gained) == 1 and _same_place(table, *lost, *gained)):
         return False
+    from apo_cspace.select import restates_ee_or_vv
     union = list(a | b)  # not reduced: an ee contact "implies" the vv at its ends
     if restates_ee_or_vv(*lost, *gained, table):
         return True  # they meet where the vv or ee contact they make holds
