@@ -36,21 +36,41 @@ def dyadic_bisect(g, a, b, ga, gb, go_left, steps):
         m = 1 << level
         pts = np.empty((len(a), m + 1))
         pts[:, 0], pts[:, m] = a, b
-        for k in range(1, level + 1):  # one tree level of midpoints at a time
+        for k in range(1, level + 1):  # one tree level of midpoints at a time: slots h, 3h, 5h, ...
             h = m >> k
-            j = np.arange(h, m, 2 * h)
-            pts[:, j] = 0.5 * (pts[:, j - h] + pts[:, j + h])
+            pts[:, h:m:2 * h] = 0.5 * (pts[:, 0 : m - h : 2 * h] + pts[:, 2 * h : m + 1 : 2 * h])
         vals = np.asarray(g(pts[:, 1:m].ravel())).reshape(len(a), m - 1)
         vals = np.concatenate([ga[:, None], vals, gb[:, None]], axis=1).astype(vals.dtype)
-        lo, hi = np.zeros(len(a), dtype=int), np.full(len(a), m)
-        for _ in range(level):
-            mid = (lo + hi) // 2
-            gm = vals[rows, mid]
-            left = go_left(gm, vals[rows, lo], vals[rows, hi])
-            hi, lo = np.where(left, mid, hi), np.where(left, lo, mid)
+        # go_left of every node of the tree at once, then descend by node index alone
+        t_lo, t_mid, t_hi = _tree(level)
+        left = go_left(vals[:, t_mid], vals[:, t_lo], vals[:, t_hi])
+        node = np.zeros(len(a), dtype=int)
+        for _ in range(level - 1):
+            node = 2 * node + np.where(left[rows, node], 1, 2)
+        keep = left[rows, node]
+        lo = np.where(keep, t_lo[node], t_mid[node])
+        hi = np.where(keep, t_mid[node], t_hi[node])
         a, b, ga, gb = pts[rows, lo], pts[rows, hi], vals[rows, lo], vals[rows, hi]
         steps -= level
     return a, b, ga, gb
+
+
+_TREES = {}
+
+
+def _tree(level):
+    """Slot indices (lo, mid, hi) of the 2^level - 1 bisection nodes over slots 0..2^level, in
+    heap order (node i's halves are nodes 2 i + 1 = [lo, mid] and 2 i + 2 = [mid, hi])."""
+    hit = _TREES.get(level)
+    if hit is None:
+        nodes = [(0, 1 << level)]
+        for i in range((1 << (level - 1)) - 1):
+            lo, hi = nodes[i]
+            mid = (lo + hi) // 2
+            nodes += [(lo, mid), (mid, hi)]
+        lo, hi = np.array(nodes).T
+        hit = _TREES[level] = (lo, (lo + hi) // 2, hi)
+    return hit
 
 
 def _sign_change_left(gm, ga, gb):
