@@ -229,7 +229,9 @@ def penetration_depth(table, poses):
     c, s = np.cos(q[:, 2])[:, None], np.sin(q[:, 2])[:, None]
     rx = shapes.f_pts[None, :, 0] - q[:, 0:1]
     ry = shapes.f_pts[None, :, 1] - q[:, 1:2]
-    body = np.stack([c * rx + s * ry, -s * rx + c * ry], axis=2)
+    body = np.empty((len(q), len(shapes.f_pts), 2))
+    body[..., 0] = c * rx + s * ry
+    body[..., 1] = -s * rx + c * ry
     depth = _vertex_depth(shapes, world, body)
     none = np.flatnonzero(depth == 0.0)
     if len(none) and shapes.sat is not None:  # touching or apart (the common case): no GEOS overlay

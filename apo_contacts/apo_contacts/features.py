@@ -162,9 +162,10 @@ class FeatureTable:
         """World positions (N, n, 2) of the moving vertices at poses (N, 3)."""
         poses = np.atleast_2d(poses)
         c, s = np.cos(poses[:, 2])[:, None], np.sin(poses[:, 2])[:, None]
-        x = c * self.mv[None, :, 0] - s * self.mv[None, :, 1] + poses[:, 0:1]
-        y = s * self.mv[None, :, 0] + c * self.mv[None, :, 1] + poses[:, 1:2]
-        return np.stack([x, y], axis=2)
+        out = np.empty((len(poses), len(self.mv), 2))  # filled in place: np.stack costs more on few poses
+        out[..., 0] = c * self.mv[None, :, 0] - s * self.mv[None, :, 1] + poses[:, 0:1]
+        out[..., 1] = s * self.mv[None, :, 0] + c * self.mv[None, :, 1] + poses[:, 1:2]
+        return out
 
 
 def _convex(dirs):
