@@ -13,15 +13,15 @@ RANGE_STEPS = 32  # bisection steps refining each interval end (grid step / 2^32
 DET_FLOOR = 1e-12
 
 
-def eval_rows(rows_n, rows_k, theta):
-    """Row normals (N, R, 2) and offsets (N, R) at theta (N,)."""
-    tr = trig(theta)
+def eval_rows(rows_n, rows_k, theta, tr=None):
+    """Row normals (N, R, 2) and offsets (N, R) at theta (N,); ``tr`` = trig(theta) if known."""
+    tr = trig(theta) if tr is None else tr
     return np.einsum("nj,rjk->nrk", tr, rows_n), tr @ rows_k.T
 
 
-def solve_pair(rows_n, rows_k, theta):
+def solve_pair(rows_n, rows_k, theta, tr=None):
     """Translations T (N, 2) solving two rows n_i(theta).T = d_i(theta) by Cramer's rule, and det D (N,)."""
-    n, d = eval_rows(rows_n, rows_k, theta)
+    n, d = eval_rows(rows_n, rows_k, theta, tr)
     det = n[:, 0, 0] * n[:, 1, 1] - n[:, 0, 1] * n[:, 1, 0]
     safe = np.where(np.abs(det) < DET_FLOOR, np.where(det < 0, -DET_FLOOR, DET_FLOOR), det)
     tx = (d[:, 0] * n[:, 1, 1] - d[:, 1] * n[:, 0, 1]) / safe

@@ -10,7 +10,7 @@ from itertools import combinations
 
 import numpy as np
 
-from apo_cspace.features.base import InfeasibleContactSet, wrap
+from apo_cspace.features.base import InfeasibleContactSet, trig, wrap
 from apo_cspace.features.edges import FixedThetaLine, ThetaEdge, eval_rows, solve_pair
 from apo_cspace.features.facets import Facet
 from apo_cspace.features.free import FreeSpace
@@ -178,10 +178,12 @@ def _along_edge(table, contacts, geoms, rows_n, rows_k, owner, base, grid):
     """Three or more rows without parallel pairs: solve the others along the base pair's edge."""
     bn, bk = rows_n[list(base)], rows_k[list(base)]
     others = [r for r in range(len(rows_k)) if r not in base]
+    on, ok = rows_n[others], rows_k[others]
 
     def h(theta):
-        t, _ = solve_pair(bn, bk, theta)
-        n, d = eval_rows(rows_n[others], rows_k[others], theta)
+        tr = trig(theta)  # one trig for both row sets
+        t, _ = solve_pair(bn, bk, theta, tr)
+        n, d = eval_rows(on, ok, theta, tr)
         return np.einsum("nrk,nk->nr", n, t) - d, t
 
     hg, tg = h(grid)
