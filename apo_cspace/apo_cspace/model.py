@@ -494,10 +494,9 @@ def _fit_segments(table, features, segments, t, poses, outlier, noise=None):
             s.end = path_q[-1].copy()
         obs_q = _push_out(table, features, s.state, obs_q)
         path_q = _push_out(table, features, s.state, path_q)
-        dense, path_q = _clear_path(table, features, s.state, on_curve, dense, path_q)
+        dense, path_q, depth = _clear_path(table, features, s.state, on_curve, dense, path_q)
         corrected[s.first : s.last + 1] = obs_q
-        deepest = max(float(interval_depth(table, path_q).max(initial=0.0)),
-                      float(penetration_depth(table, obs_q).max(initial=0.0)))
+        deepest = max(float(depth.max(initial=0.0)), float(penetration_depth(table, obs_q).max(initial=0.0)))
         if deepest > COLLISION_TOL:
             s.infeasible = {"reason": f"path penetrates a fixed part by {1e3 * deepest:.3f} mm and no "
                                       f"configuration in contact nearby removes it",
@@ -541,12 +540,14 @@ def _clear_path(table, features, state, on_curve, times, q, tol=CLEAR_TOL):
     A straight interval between two samples that each at most touch can still cut a corner
     of a part (a free approach passing a hole's edge, a curve bending into the next wall).
     Such an interval gets one more sample (_contact_split, else the curve at its mid time,
-    pushed out) until it is clear or CLEAR_SPLITS halvings were made.
+    pushed out) until it is clear or CLEAR_SPLITS halvings were made. Returns the samples and
+    the depth of every interval between them.
     """
     for _ in range(CLEAR_SPLITS):
-        bad = np.flatnonzero(interval_depth(table, q) > tol)
+        depth = interval_depth(table, q)
+        bad = np.flatnonzero(depth > tol)
         if not len(bad):
-            break
+            return times, q, depth
         ends = np.unique(np.concatenate([bad, bad + 1]))
         held = dict(zip(ends, true_contacts(table, q[ends], eps=VERTEX_CONTACT_EPS), strict=True))
         new_t = 0.5 * (times[bad] + times[bad + 1])
@@ -562,7 +563,7 @@ def _clear_path(table, features, state, on_curve, times, q, tol=CLEAR_TOL):
         order = np.argsort(np.concatenate([times, new_t]), kind="stable")
         times = np.concatenate([times, new_t])[order]
         q = np.concatenate([q, new_q])[order]
-    return times, q
+    return times, q, interval_depth(table, q)
 
 
 def _contact_split(table, features, state, tt, qq, held_a, held_b):
