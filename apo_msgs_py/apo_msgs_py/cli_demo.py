@@ -177,6 +177,12 @@ def run(args):
     if mon.model is None:
         print(f"apo demo: error: no model within {args.timeout:g} s; nothing written", file=sys.stderr)
         return 1
+    logged = _logged_count(bag)
+    modeled = len(mon.model.get("observations", []))
+    if modeled != logged:
+        print(f"apo demo: error: the graph modeled {modeled} of the bag's {logged} observations "
+              f"({len(mon.contacts)} contact sets seen); nothing written", file=sys.stderr)
+        return 1
     lat = [1e3 * (c["rx"] - mon.t0) for c in mon.contacts]
     timing = {"observations": len(mon.contacts), "bag span s": f"{(info['end_ns'] - info['start_ns']) * 1e-9:.3f}",
               "model after last pose ms": f"{1e3 * (mon.model_rx - mon.last_pose_rx):.1f}" if mon.last_pose_rx else "n/a",
@@ -186,6 +192,11 @@ def run(args):
     print("\n".join(lines), flush=True)
     print(f"apo demo: wrote {out}/ (model.json, observations.csv, scene.json, pictures, summary.txt, logs/)")
     return 0
+
+
+def _logged_count(bag):
+    """Number of logged pose messages in the bag (the observations the graph should model)."""
+    return sum(1 for _ in bagio.read_bag(bag, ["/logged/peg/pose"]))
 
 
 def _write_outputs(out, bag, scene_json, mon, lines, procs):

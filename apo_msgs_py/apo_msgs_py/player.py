@@ -14,14 +14,16 @@ class Player:
     A reliable writer serves best-effort and reliable readers alike, so a replay is never the
     lossy link (a reader that asks for best effort still gets best effort). Recorded
     best-effort images replayed best effort lose one image of most stereo pairs through Fast
-    DDS's shared-memory segment (see ``apo_perception.tracker_node``).
+    DDS's shared-memory segment (see ``apo_perception.tracker_node``). Topics the registry
+    keeps transient local are offered so even if recorded volatile (an older bag): such a
+    writer serves volatile readers too, and the registry's readers ask for it.
 
     topic_names : subset to play (None: all); clock_hz : publish /clock (0: never), also
     stamped with each message's log time just before it goes out.
     """
 
     def __init__(self, node, path, topic_names=None, rate=1.0, clock_hz=0.0, log=print):
-        from rclpy.qos import ReliabilityPolicy
+        from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
         from rosgraph_msgs.msg import Clock
 
         if not rate > 0:
@@ -47,6 +49,9 @@ class Player:
             qos = bagio.rclpy_qos(t.qos[0]) if t.qos else topics.lookup(t.name).qos_profile() if topics.lookup(
                 t.name) else topics.qos_profile(topics.STREAM)
             qos.reliability = ReliabilityPolicy.RELIABLE
+            known = topics.lookup(t.name)
+            if known is not None and known.qos_profile().durability == DurabilityPolicy.TRANSIENT_LOCAL:
+                qos.durability = DurabilityPolicy.TRANSIENT_LOCAL  # serves volatile readers too
             self.pubs[t.name] = node.create_publisher(cls, t.name, qos)
         self.clock_pub = node.create_publisher(Clock, "/clock", topics.qos_profile(topics.CLOCK)) if clock_hz else None
         self._clock_msg = Clock

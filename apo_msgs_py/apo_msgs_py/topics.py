@@ -1,10 +1,16 @@
 """The single registry of APO topics: name, message type and QoS (DESIGN.md table).
 
 Every node and tool takes names, types and QoS from here. Names are relative so
-namespaces and remaps work. Three QoS profiles (STYLE.md): ``sensor`` (best effort,
-volatile, depth 5) for images, ``stream`` (reliable, volatile, depth 100) for poses,
-contacts, commands and state, ``latched`` (reliable, transient local, keep last 1)
-for what a late joiner needs (scene, model, executor status).
+namespaces and remaps work. The three QoS profiles of STYLE.md: ``sensor`` (best
+effort, volatile, depth 5) for images, ``stream`` (reliable, volatile, depth 100) for
+poses, commands and state, ``latched`` (reliable, transient local, keep last 1) for what
+a late joiner needs (scene, model, executor status); and a fourth, ``history`` (reliable,
+transient local, keep last 1000), for the per-frame results the graph passes from node to
+node (tracked poses, contact sets). A reader matched late to a volatile writer never gets
+what was sent before, and nothing in DDS tells a third process (the player) when two
+other nodes have matched: a graph replayed as soon as it showed up lost a demonstration's
+first frames between the tracker and the contact detector under load. With ``history``
+a node matched late still receives the whole demonstration, in order.
 
 >>> tracker_pose("peg").name
 'tracker/peg/pose'
@@ -13,12 +19,13 @@ for what a late joiner needs (scene, model, executor status).
 import importlib
 from dataclasses import dataclass
 
-SENSOR, STREAM, LATCHED, CLOCK = "sensor", "stream", "latched", "clock"
+SENSOR, STREAM, LATCHED, HISTORY, CLOCK = "sensor", "stream", "latched", "history", "clock"
 
 # Depths: poses arrive at a few hundred Hz at most when a bag is replayed fast; 100 keeps
 # a reliable subscriber that is busy for a moment from losing any.
 SENSOR_DEPTH = 5
 STREAM_DEPTH = 100
+HISTORY_DEPTH = 1000  # frames of one demonstration a late-matched reader still receives
 WORLD_FRAME = "world"
 GANTRY_JOINTS = ("gantry_x", "gantry_y", "gantry_theta")
 
@@ -55,7 +62,7 @@ def msg_class(type_name):
 
 
 def qos_profile(name, depth=None):
-    """rclpy QoSProfile for a profile name (sensor, stream, latched, clock)."""
+    """rclpy QoSProfile for a profile name (sensor, stream, latched, history, clock)."""
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
     if name == SENSOR:
@@ -64,6 +71,9 @@ def qos_profile(name, depth=None):
     if name == STREAM:
         return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth or STREAM_DEPTH,
                           reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+    if name == HISTORY:
+        return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth or HISTORY_DEPTH,
+                          reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
     if name == LATCHED:
         return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth or 1,
                           reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -86,7 +96,7 @@ STEREO_EXTRINSIC_PRIOR = _t("stereo/left/extrinsic_prior", "geometry_msgs/msg/Tr
 TRACKER_QUALITY = _t("tracker/quality", "diagnostic_msgs/msg/DiagnosticArray", STREAM,
                      "tracker quality per frame (fitness, rmse, points, trusted)")
 SCENE = _t("scene", "std_msgs/msg/String", LATCHED, "the scene JSON of formats.md")
-CONTACTS = _t("contacts", "diagnostic_msgs/msg/DiagnosticArray", STREAM,
+CONTACTS = _t("contacts", "diagnostic_msgs/msg/DiagnosticArray", HISTORY,
               "per-observation reduced contact set + pose (mapping apo.contact_set/1, see convert.py)")
 CONTACTS_MARKERS = _t("contacts/markers", "visualization_msgs/msg/MarkerArray", STREAM, "contacts for RViz")
 MODEL_MARKERS = _t("model/markers", "visualization_msgs/msg/MarkerArray", LATCHED, "model for RViz")
@@ -107,10 +117,10 @@ EXECUTOR_STOP = _t("executor/stop", "std_msgs/msg/Empty", STREAM, "stop the exec
 CLOCK_TOPIC = _t("/clock", "rosgraph_msgs/msg/Clock", CLOCK, "simulated time from replay")
 
 
-def _pose_topic(prefix, part, doc):
+def _pose_topic(prefix, part, doc, qos=STREAM):
     if not part or "/" in part or ":" in part:
         raise ValueError(f"bad part name {part!r}")
-    return Topic(f"{prefix}/{part}/pose", "geometry_msgs/msg/PoseStamped", STREAM, doc)
+    return Topic(f"{prefix}/{part}/pose", "geometry_msgs/msg/PoseStamped", qos, doc)
 
 
 def ground_truth_pose(part):
@@ -125,7 +135,7 @@ def logged_pose(part):
 
 def tracker_pose(part):
     """The tracker's output pose of a part."""
-    return _pose_topic("tracker", part, "tracker output")
+    return _pose_topic("tracker", part, "tracker output", HISTORY)
 
 
 FIXED = (STEREO_LEFT_IMAGE, STEREO_RIGHT_IMAGE, STEREO_LEFT_INFO, STEREO_RIGHT_INFO, STEREO_EXTRINSIC_PRIOR,
