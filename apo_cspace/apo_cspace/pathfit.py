@@ -73,8 +73,8 @@ def fit_pinned(t, u, t0, t1, start=None, end=None, rest="auto", noise=None):
             at_rest[j] = tuple(bool(m) for m in best[3])
             rss_out[j], df_out[j] = best[5], best[6]
     elif pins[0] is None or pins[1] is None:
-        known = pins[0] if pins[0] is not None else pins[1]
-        coef[0] = coef[1] = 0.0 if known is None else known
+        value = pins[0] if pins[0] is not None else pins[1]
+        coef[0] = coef[1] = 0.0 if value is None else value
 
     def curve(tt):
         return _basis(np.atleast_1d(tt), t0, span, width) @ coef
