@@ -186,7 +186,7 @@ def build_model(scene, t, poses, params=None, progress=None, candidates=None):
     transit = max(1, n // params.transit_frames) if params.transit_frames else 0
     runs = drop_transit_runs(seg.runs, transit)
     if window:
-        runs = refine_boundaries(table, t, poses, runs, cands.states, window)
+        runs = refine_boundaries(table, t, poses, runs, cands.states, window, lambda cs: _implied(table, cs))
         runs = drop_transit_runs(runs, transit)  # a boundary moved onto its neighbour's
     if runs != seg.runs:
         seg = _relabel(seg, runs, cands.states, table, features, poses, params.selection, params.segmentation.outlier_cost)
