@@ -69,6 +69,7 @@ def normals(table, contacts, q, margin_m=None):
 
 NEAR_M = 1e-3  # the next segment's surfaces count where a sample is within this of them
 PASSES = 3
+MAX_MOVE = 5.0  # standoffs: a longer move is no standoff but a conflict between surfaces
 
 
 def standoff_path(table, path, distance_m):
@@ -77,7 +78,9 @@ def standoff_path(table, path, distance_m):
     A sample of a contact segment moves so each of its contacts is exactly distance_m away
     (min W-norm step); any sample also keeps distance_m from the next segment's contact
     surfaces where it is nearer than that (within NEAR_M: the approach to a contact the
-    model says is made next). Free samples far from contacts are unchanged.
+    model says is made next) and their features overlap (a peg above a hole is beyond the
+    infinite line of the hole's wall, not near the wall). Free samples far from contacts are
+    unchanged, and no sample moves more than MAX_MOVE standoffs.
     """
     q = path.q.copy()
     if distance_m <= 0 or not path.segments:
@@ -90,9 +93,10 @@ def standoff_path(table, path, distance_m):
             continue
         own = segs[k].contacts
         nxt = segs[k + 1].contacts - own if k + 1 < len(segs) else frozenset()
+        start = q[i].copy()
         for _ in range(PASSES):
             g_own, n_own = distance_rows(table, own, q[i])
-            g_nxt, n_nxt = distance_rows(table, nxt, q[i])
+            g_nxt, n_nxt = distance_rows(table, [c for c in nxt if active(table, c, q[i])], q[i])
             near = (g_nxt < distance_m * (1 - 1e-6)) & (g_nxt > -NEAR_M)
             g = np.concatenate([g_own, g_nxt[near]])
             n = np.vstack([n_own, n_nxt[near]])
@@ -100,4 +104,7 @@ def standoff_path(table, path, distance_m):
                 break
             a = (n * winv) @ n.T
             q[i] = q[i] + (winv[:, None] * n.T) @ np.linalg.pinv(a) @ (distance_m - g)
+        d = q[i] - start
+        if np.hypot(d[0], d[1]) + table.m_radius * abs(d[2]) > MAX_MOVE * distance_m:
+            q[i] = start  # conflicting surfaces ask for a long step: keep the modeled sample
     return q

@@ -100,3 +100,22 @@ def test_planner_finds_a_valid_path_through_a_wide_hole():
     q, _ = densify(res["path"], 1e-5, FeatureTable(sc).m_radius)
     assert penetration_depth(FeatureTable(sc), q).max() <= 1e-6
     assert np.allclose(res["path"][-1], [0.0, -0.02, 0.0], atol=1e-9)
+
+
+def test_standoff_ignores_a_next_wall_the_part_is_not_beside():
+    # the free approach passes over the right block, beyond the infinite line of the wall it
+    # will slide down next but above the wall's top: that wall is not near, nothing moves
+    sc = scene(half_gap=0.0102)
+    tab = FeatureTable(sc)
+    model = _wall_model()
+    over = [[0.1 * i, 0.0008, 0.012 - 0.0008 * i, 0.0] for i in range(10)]  # y 12 -> 4.8 mm
+    model["path"] = over + model["path"][10:]
+    for i, r in enumerate(over):
+        model["observations"][i]["corrected"] = r[1:]
+    model["segments"][0]["start"] = over[0][1:]
+    path = model_from_json(model, table=tab)
+    free = np.flatnonzero(path.segment_of == 0)
+    assert penetration_depth(tab, path.q[free]).max() == 0
+    assert not any(active(tab, WALL, q) for q in path.q[free])
+    q = standoff_path(tab, path, 2e-5)
+    assert np.array_equal(q[free], path.q[free])
