@@ -173,7 +173,7 @@ def _choose_known(cands, var, dof):
 
     free = [c for c in cands if not any(c[3])]
     j_free = min(free, key=cp)[4] if free else None
-    kept = [c for c in cands if not any(c[3]) or j_free is None or c[4] in (j_free, j_free + 1)]
+    kept = [c for c in cands if not any(c[3]) or j_free is None or c[4] <= j_free + 1]
     return min(kept, key=lambda c: cp(c) - credit * sum(1 for m in c[3] if m))
 
 
