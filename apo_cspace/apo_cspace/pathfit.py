@@ -14,6 +14,8 @@ cross-validation (GCV = n RSS / (n - df)^2), so a straight slide gets a line and
 one as many terms as the data support.
 """
 
+import math
+
 import numpy as np
 
 MAX_TERMS = 8
@@ -136,7 +138,7 @@ def _choose(cands, n, known=None):
     ``known`` = (variance, degrees of freedom) of the noise: _choose_known instead.
     """
     if known is not None and known[0] > 0:
-        return _choose_known(cands, *known)
+        return _choose_known(cands, *known, n)
     free = [c for c in cands if not any(c[3])]
     best_free = min(free, key=lambda c: c[0]) if free else None
     held = [c for c in cands if any(c[3])]
@@ -157,24 +159,30 @@ def _choose(cands, n, known=None):
     return min(passed, key=lambda c: c[0]) if passed else best_free
 
 
-def _choose_known(cands, var, dof):
-    """The candidate of least Mallows' C_p (RSS / var + 2 df) with the noise variance known,
-    each end held at rest credited the REST_ALPHA_KNOWN quantile of chi^2(1) less 2.
+def _choose_known(cands, var, dof, n):
+    """The candidate of least small-sample-corrected Akaike criterion with the noise variance
+    known (RSS / var + 2 df + 2 df (df + 1) / (n - df - 1), the corrected form of Mallows'
+    C_p), each end held at rest credited the REST_ALPHA_KNOWN quantile of chi^2(1) less 2.
 
     Against the free fit with the same terms that credit is the test _choose makes (at a
     stricter level: the rest prior is firm at a demonstration's ends); unlike the nested
-    test it also weighs a rest fit with more terms than the free one (with its
-    condition it has the same degrees of freedom).
+    test it also weighs rest fits with fewer terms, or one more (with its condition it has
+    the same degrees of freedom). The correction matters on the 10-14-frame segments that
+    end mid-edge: plain C_p let 4 terms follow the noise there and levered the end point
+    (model-only proxy, 200 seeds: ladder 3 -> 1 ends over 1 mm off, corner-pivot 2 -> 1).
     """
     credit = _f_quantile(1, dof, REST_ALPHA_KNOWN) - 2.0
 
-    def cp(c):
-        return c[5] / var + 2.0 * c[6]
+    def aicc(c):
+        df = c[6]
+        if df and n - df - 1 <= 0:
+            return math.inf
+        return c[5] / var + 2.0 * df + (2.0 * df * (df + 1) / (n - df - 1) if df else 0.0)
 
     free = [c for c in cands if not any(c[3])]
-    j_free = min(free, key=cp)[4] if free else None
+    j_free = min(free, key=aicc)[4] if free else None
     kept = [c for c in cands if not any(c[3]) or j_free is None or c[4] <= j_free + 1]
-    return min(kept, key=lambda c: cp(c) - credit * sum(1 for m in c[3] if m))
+    return min(kept, key=lambda c: aicc(c) - credit * sum(1 for m in c[3] if m))
 
 
 def _f_quantile(q, nu, alpha):
