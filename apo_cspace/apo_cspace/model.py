@@ -373,8 +373,7 @@ def _place_transitions(table, features, segments, t, poses, outlier):
     last = len(segments) - 1
     for k, s in enumerate(segments):
         idx = np.array([i for i in range(s.first, s.last + 1) if not outlier[i]] or [s.first])
-        rest = ("auto" if k == 0 else False, "auto" if k == last else False)
-        curve = fit_on_feature(s.feature, t[idx], poses[idx], t[s.first], t[s.last], rest=rest)
+        curve = fit_on_feature(s.feature, t[idx], poses[idx], t[s.first], t[s.last], rest=_end_rule(k, last))
         smooth.append(curve(t[s.first : s.last + 1])[0])
         terms.append(curve.terms)
         idxs.append(idx)
@@ -406,6 +405,12 @@ def _place_transitions(table, features, segments, t, poses, outlier):
     return noise
 
 
+def _end_rule(k, last):
+    """fit_pinned's rest rule for segment k of 0..last: only the demonstration's own two ends
+    may be at rest (at a transition the part moves)."""
+    return ("auto" if k == 0 else False, "auto" if k == last else False)
+
+
 def _end_rests(segments, t, poses, idxs, noise, terms):
     """(start (3,), end (3,)) flags: the coordinates in which the demonstration starts and ends at
     rest, as the first and last segments' fits with the pooled noise decide it; ``terms`` of
@@ -414,8 +419,7 @@ def _end_rests(segments, t, poses, idxs, noise, terms):
     flags = {}
     for k in sorted({0, last}):
         s, idx = segments[k], idxs[k]
-        rule = ("auto" if k == 0 else False, "auto" if k == last else False)
-        space = fit_pinned(t[idx], poses[idx], t[s.first], t[s.last], rest=rule, noise=noise)
+        space = fit_pinned(t[idx], poses[idx], t[s.first], t[s.last], rest=_end_rule(k, last), noise=noise)
         flags[k] = space.rest
         terms[k] = space.terms
     return (np.array([r[0] for r in flags[0]]), np.array([r[1] for r in flags[last]]))

@@ -334,14 +334,15 @@ def _chain_rest_rows(pieces, j, rest, col, out, n_cols):
         if not rest[end][j] or not len(pieces[k][0]):
             continue
         terms = int(pieces[k][4][j])
+        local = _end_rows((end == 0, end == 1), terms)[0]  # over this piece's [a, b, c_0 ..]
         g = np.zeros(n_cols)
         known = 0.0
-        for e, sign in ((k, -1.0), (k + 1, 1.0)):  # slope: b - a + the bubbles' part
+        for e, w in ((k, local[0]), (k + 1, local[1])):
             if e in col:
-                g[col[e]] += sign
+                g[col[e]] += w
             else:
-                known += sign * out[e, j]
-        g[starts[k] : starts[k] + terms] = -1.0 if end == 1 else (-1.0) ** np.arange(terms)
+                known += w * out[e, j]
+        g[starts[k] : starts[k] + terms] = local[2:]
         rows.append(g)
         h.append(-known)
     return (np.array(rows), np.array(h)) if rows else None
