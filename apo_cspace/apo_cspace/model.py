@@ -15,33 +15,28 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from apo_contacts.collision import COLLISION_TOL, clearance, penetration_depth
-from apo_contacts.contacts import Contact, format_contact_set, reduce_contacts
+from apo_contacts.collision import COLLISION_TOL, penetration_depth
+from apo_contacts.contacts import Contact, format_contact_set
 from apo_contacts.detect import detect_pairs, true_contacts
 from apo_contacts.features import FeatureTable
-from apo_contacts.scene import Tolerances
 from apo_cspace.boundary import drop_transit_runs, refine_boundaries
 from apo_cspace.features import FeatureCache, InfeasibleContactSet
 from apo_cspace.intersect import transition_point
 from apo_cspace.nearest import nearest
 from apo_cspace.numeric import config_distance
+from apo_cspace.pathclear import (
+    VERTEX_CONTACT_EPS,
+    clear_path,
+    interval_depth,
+    interval_depth_many,
+    push_out_many,
+    unwrap_like,
+)
 from apo_cspace.pathfit import fit_chain, fit_on_feature, fit_pinned, pooled_noise
 from apo_cspace.segment import SegmentParams, segment, transition_steps
 from apo_cspace.select import FREE, SelectionParams, score_candidates
 
-PENETRATION_TOL = 1e-9  # m: a path sample deeper than this is pushed out onto the surface
-PUSH_BAND = 5e-4  # m: how far a penetrating sample may move onto the surface it touches
 TRANSITION_REACH = 0.005  # m: a transition point this far from both segments' fits is not believed
-VERTEX_CONTACT_EPS = 1e-7  # m: contacts that hold exactly at a c-space vertex
-PATH_SAMPLES_PER_INTERVAL = 2
-# The path is checked as the executor checks it (apo_execution.validate): every configuration
-# on the straight interval between two samples, at most CLEAR_STEP apart (rho-weighted),
-# finer than the executor's 0.25 mm. An interval deeper than CLEAR_TOL is split at its mid
-# time on the segment's curve, at most CLEAR_SPLITS times.
-CLEAR_STEP = 5e-5  # m
-CLEAR_TOL = 5e-7  # m
-CLEAR_SPLITS = 10
-PUSH_CONTACTS = 2  # contacts a penetrating configuration may gain when pushed out
 
 
 @dataclass(frozen=True)
@@ -388,16 +383,16 @@ def _place_transitions(table, features, segments, t, poses, outlier):
     for k in range(len(segments) - 1):
         a, b = segments[k], segments[k + 1]
         tau, qa, qb = meet[k]
-        q0 = _unwrap_like(ends[k + 1], poses[a.last])
+        q0 = unwrap_like(ends[k + 1], poses[a.last])
         q, info = transition_point(table, a.feature, b.feature, q0[None], q0[None],
                                    t_a=[tau], t_b=[tau], fit="nearest", cache=features)
-        q = _unwrap_like(np.asarray(q, dtype=float).reshape(3), poses[a.last])
+        q = unwrap_like(np.asarray(q, dtype=float).reshape(3), poses[a.last])
         mid = 0.5 * (qa + qb)
         if float(config_distance(q[None], mid[None], table.m_radius)[0]) > TRANSITION_REACH:
             # The two features meet nowhere near the data (a mislabelled segment near a
             # degenerate contact): bridge on the next feature instead of following the
             # intersection off to infinity. The path stays continuous and near the data.
-            q = _unwrap_like(nearest(b.feature, mid[None])[0], poses[a.last])
+            q = unwrap_like(nearest(b.feature, mid[None])[0], poses[a.last])
             info = dict(info, method="bridged", note="features do not meet near the observations")
         a.end, b.start = q, q.copy()
         a.t_end, b.t_start = tau, tau
@@ -437,7 +432,7 @@ def _chain_ends(segments, t, poses, idxs, terms, taus, rest=None):
     fixed, pieces = {}, []
     for k, (s, idx) in enumerate(zip(segments, idxs, strict=True)):
         if s.feature.dimension == 0:
-            v = _unwrap_like(s.feature.project(poses[idx[:1]])[0], poses[idx[0]])
+            v = unwrap_like(s.feature.project(poses[idx[:1]])[0], poses[idx[0]])
             fixed[k] = fixed[k + 1] = v
             pieces.append((np.zeros(0), np.zeros((0, 3)), bounds[k], bounds[k + 1], [0, 0, 0]))
         else:
@@ -464,29 +459,13 @@ def _meeting(t, qa_s, a, qb_s, b, rho, steps=41):
     return float(taus[j]), pa[j], pb[j]
 
 
-def _unwrap_like(q, ref):
-    q = q.copy()
-    q[..., 2] += 2 * np.pi * np.round((ref[..., 2] - q[..., 2]) / (2 * np.pi))
-    return q
-
-
 def _fit_segments(table, features, segments, t, poses, outlier, noise=None):
     """Corrected observations and the dense path: a pinned smooth curve on each segment's feature,
-    kept out of the fixed parts along every interval between its samples (_clear_path).
+    kept out of the fixed parts along every interval between its samples (pathclear).
     ``noise``: the pooled observation noise for the rest test of the free ends (fit_pinned)."""
-    corrected = np.empty_like(poses)
-    path_parts = []
-    for k, s in enumerate(segments):
-        idx = np.array([i for i in range(s.first, s.last + 1) if not outlier[i]] or [s.first])
-        times = np.concatenate([[s.t_start], t[s.first : s.last + 1], [s.t_end]])
-        dense = np.unique(np.concatenate([times, 0.5 * (times[:-1] + times[1:])]))
-        curve = fit_on_feature(s.feature, t[idx], poses[idx], s.t_start, s.t_end, s.start, s.end, noise=noise)
-        obs_q = _unwrap_like(curve(t[s.first : s.last + 1])[0], poses[s.first : s.last + 1])
-
-        def on_curve(tt, curve=curve, idx=idx):
-            ref = np.interp(tt, t[idx], poses[idx, 2])
-            return _unwrap_like(curve(tt)[0], np.stack([ref, ref, ref], axis=1))
-
+    curves, denses, obs, paths = [], [], [], []
+    for s in segments:
+        on_curve, dense = _segment_curve(s, t, poses, outlier, noise)
         path_q = on_curve(dense)
         if s.start is not None:
             path_q[0] = s.start
@@ -496,11 +475,19 @@ def _fit_segments(table, features, segments, t, poses, outlier, noise=None):
             path_q[-1] = s.end
         else:
             s.end = path_q[-1].copy()
-        obs_q = _push_out(table, features, s.state, obs_q)
-        path_q = _push_out(table, features, s.state, path_q)
-        dense, path_q, depth = _clear_path(table, features, s.state, on_curve, dense, path_q)
-        corrected[s.first : s.last + 1] = obs_q
-        deepest = max(float(depth.max(initial=0.0)), float(penetration_depth(table, obs_q).max(initial=0.0)))
+        curves.append(on_curve)
+        denses.append(dense)
+        obs.append(unwrap_like(on_curve.bare(t[s.first : s.last + 1]), poses[s.first : s.last + 1]))
+        paths.append(path_q)
+    states = [s.state for s in segments]
+    pushed, obs_depth = push_out_many(table, features, states + states, obs + paths)
+    obs, paths = pushed[: len(segments)], pushed[len(segments) :]
+    corrected = np.empty_like(poses)
+    path_parts = []
+    for k, (s, depth) in enumerate(zip(segments, interval_depth_many(table, paths), strict=True)):
+        dense, path_q, depth = clear_path(table, features, s.state, curves[k], denses[k], paths[k], depth)
+        corrected[s.first : s.last + 1] = obs[k]
+        deepest = max(float(depth.max(initial=0.0)), float(obs_depth[k].max(initial=0.0)))
         if deepest > COLLISION_TOL:
             s.infeasible = {"reason": f"path penetrates a fixed part by {1e3 * deepest:.3f} mm and no "
                                       f"configuration in contact nearby removes it",
@@ -510,144 +497,20 @@ def _fit_segments(table, features, segments, t, poses, outlier, noise=None):
     return corrected, np.concatenate(path_parts)
 
 
-def interval_depth(table, q, step=CLEAR_STEP):
-    """Deepest penetration (m) along each interval (M - 1,) of the piecewise-linear path q (M, 3).
+def _segment_curve(s, t, poses, outlier, noise):
+    """(on_curve(times) -> (M, 3) on the branch of the observations, dense sample times) of a
+    segment's pinned fit; ``on_curve.bare`` is the curve without that unwrapping."""
+    idx = np.array([i for i in range(s.first, s.last + 1) if not outlier[i]] or [s.first])
+    times = np.concatenate([[s.t_start], t[s.first : s.last + 1], [s.t_end]])
+    dense = np.unique(np.concatenate([times, 0.5 * (times[:-1] + times[1:])]))
+    curve = fit_on_feature(s.feature, t[idx], poses[idx], s.t_start, s.t_end, s.start, s.end, noise=noise)
 
-    The executor's notion (apo_execution.validate.densify): configurations on the straight
-    interval at most ``step`` apart in the rho-weighted metric, both ends included.
-    """
-    q = np.asarray(q, dtype=float)
-    if len(q) < 2:
-        return np.zeros(0)
-    d = np.diff(q, axis=0)
-    out = np.zeros(len(d))
-    # No point of the part moves farther than |dxy| + r |dtheta| along an interval, so one
-    # whose end clearances add up to more than that touches nothing: skip densifying it.
-    clear = clearance(table, q)
-    sweep = np.hypot(d[:, 0], d[:, 1]) + table.m_radius * np.abs(d[:, 2])
-    near = np.flatnonzero(clear[:-1] + clear[1:] <= sweep)
-    if not len(near):
-        return out
-    d = d[near]
-    length = np.sqrt(d[:, 0] ** 2 + d[:, 1] ** 2 + (table.m_radius * d[:, 2]) ** 2)
-    n = np.maximum(1, np.ceil(length / step).astype(int))
-    owner = np.repeat(np.arange(len(d)), n + 1)
-    frac = np.concatenate([np.arange(k + 1) / k for k in n])
-    depth = penetration_depth(table, q[near][owner] + frac[:, None] * d[owner])
-    np.maximum.at(out, near[owner], depth)
-    return out
+    def on_curve(tt):
+        ref = np.interp(tt, t[idx], poses[idx, 2])
+        return unwrap_like(curve(tt)[0], np.stack([ref, ref, ref], axis=1))
 
-
-def _clear_path(table, features, state, on_curve, times, q, tol=CLEAR_TOL):
-    """Samples (times, q) of a segment's path with every interval that cuts into a part split.
-
-    A straight interval between two samples that each at most touch can still cut a corner
-    of a part (a free approach passing a hole's edge, a curve bending into the next wall).
-    Such an interval gets one more sample (_contact_split, else the curve at its mid time,
-    pushed out) until it is clear or CLEAR_SPLITS halvings were made. Returns the samples and
-    the depth of every interval between them.
-    """
-    for _ in range(CLEAR_SPLITS):
-        depth = interval_depth(table, q)
-        bad = np.flatnonzero(depth > tol)
-        if not len(bad):
-            return times, q, depth
-        ends = np.unique(np.concatenate([bad, bad + 1]))
-        held = dict(zip(ends, true_contacts(table, q[ends], eps=VERTEX_CONTACT_EPS), strict=True))
-        new_t = 0.5 * (times[bad] + times[bad + 1])
-        new_q = np.full((len(bad), 3), np.nan)
-        for j, i in enumerate(bad):
-            got = _contact_split(table, features, state, times[i : i + 2], q[i : i + 2],
-                                 held[i] - state, held[i + 1] - state)
-            if got is not None:
-                new_t[j], new_q[j] = got
-        rest = np.flatnonzero(np.isnan(new_q[:, 0]))
-        if len(rest):
-            new_q[rest] = _push_out(table, features, state, on_curve(new_t[rest]))
-        order = np.argsort(np.concatenate([times, new_t]), kind="stable")
-        times = np.concatenate([times, new_t])[order]
-        q = np.concatenate([q, new_q])[order]
-    return times, q, interval_depth(table, q)
-
-
-def _contact_split(table, features, state, tt, qq, held_a, held_b):
-    """(time, configuration) splitting an interval qq (2, 3) at times tt (2,) by contact, or None.
-
-    Both ends make a contact the segment's state does not: when it is the same one, the
-    interval's midpoint moved onto that contact (the path slides along it); when they
-    differ (one end pushed onto a hole's top face, the other onto its wall), the nearest
-    configuration making both (the corner the path must go round). Its time is
-    proportional to its distance from the two ends. None when neither applies or that
-    point penetrates (the caller then splits the curve at the mid time).
-    """
-    extra = (held_a & held_b) or (held_a | held_b if held_a and held_b else frozenset())
-    if not extra:
-        return None
-    try:
-        cand = nearest(features.get(reduce_contacts(state | extra, table)), 0.5 * (qq[:1] + qq[1:]))
-    except InfeasibleContactSet:
-        return None
-    if penetration_depth(table, cand)[0] > PENETRATION_TOL:
-        return None
-    da, db = config_distance(np.repeat(cand, 2, axis=0), qq, table.m_radius)
-    span = float(config_distance(qq[:1], qq[1:], table.m_radius)[0])
-    if min(da, db) <= 1e-12 or da + db > 2.0 * (PUSH_BAND + span):
-        return None
-    w = float(np.clip(da / (da + db), 0.05, 0.95))
-    return tt[0] + w * (tt[1] - tt[0]), _unwrap_like(cand[0], qq[0])
-
-
-def _push_out(table, features, state, q, tol=PENETRATION_TOL):
-    """Configurations q (M, 3) of a segment, those that penetrate moved onto the contact they make.
-
-    A fitted curve can overshoot into the surface the next segment touches, or a free
-    approach cut a hole's edge. Such a sample is replaced by the nearest configuration on
-    the feature of the segment's contacts plus the penetrating pair (plus, if that still
-    penetrates, one more): it then touches that surface exactly and still lies on its own
-    segment's feature (which contains that intersection). It may move PUSH_BAND plus twice
-    its depth; a sample with no such configuration is left as it is.
-    """
-    pen = penetration_depth(table, q)
-    bad = np.flatnonzero(pen > tol)
-    if not len(bad):
-        return q
-    q = q.copy()
-    for i in bad:
-        band = PUSH_BAND + 2.0 * float(pen[i])
-        best = _push_one(table, features, state, q[i : i + 1], q[i : i + 1], band, tol, PUSH_CONTACTS)
-        if best is not None:
-            q[i] = best[1]
-    return q
-
-
-def _push_one(table, features, state, q, origin, band, tol, gains):
-    """(distance from origin, configuration) nearest to ``origin`` on the feature of ``state``
-    plus up to ``gains`` contacts detected at q (1, 3) that does not penetrate; or None."""
-    loose = Tolerances(ve=band, vv=band, ee_angle=1e-3, ee_offset=band)
-    best, deeper = None, []
-    for c in detect_pairs(table, q, loose)[0]:
-        if c in state:
-            continue
-        try:
-            grown = reduce_contacts(state | {c}, table)
-            feat = features.get(grown)
-        except InfeasibleContactSet:
-            continue
-        cand = nearest(feat, origin)
-        d = float(config_distance(cand, origin, table.m_radius)[0])
-        if d > band:
-            continue
-        if penetration_depth(table, cand)[0] <= tol:
-            if best is None or d < best[0]:
-                best = (d, cand[0])
-        elif gains > 1:
-            deeper.append((d, grown, cand))
-    if best is None:
-        for _, grown, cand in sorted(deeper, key=lambda e: e[0]):
-            got = _push_one(table, features, grown, cand, origin, band, tol, gains - 1)
-            if got is not None and (best is None or got[0] < best[0]):
-                best = got
-    return best
+    on_curve.bare = lambda tt: curve(tt)[0]
+    return on_curve, dense
 
 
 def max_penetration(scene, model):

@@ -9,7 +9,8 @@ import pytest
 
 from apo_contacts.collision import penetration_depth
 from apo_contacts.features import FeatureTable
-from apo_cspace.model import ModelParams, build_model, interval_depth, max_penetration
+from apo_cspace.model import ModelParams, build_model, max_penetration
+from apo_cspace.pathclear import interval_depth
 from apo_cspace.synth import generate, peg_in_hole_with_clearance
 from apo_cspace.synth.motion import motion_from_json
 
