@@ -122,13 +122,14 @@ def score_candidates(table, features, poses, pairs_per_pose, params, window=2):
     # sorted: states get the same ids in every process (set order depends on string hashing,
     # and ties in the Viterbi cost are broken by state id)
     order = sorted(by_set, key=state_order)
-    feats, frames = [], []
-    for cs in order:
+    built = {}
+    for cs in sorted(order, key=len):  # smaller sets first: an infeasible one rules out its supersets
         try:
-            feats.append(features.get(cs))
+            built[cs] = features.get(cs)
         except InfeasibleContactSet:
             continue
-        frames.append(sorted(by_set[cs]))
+    feats = [built[cs] for cs in order if cs in built]
+    frames = [sorted(by_set[cs]) for cs in order if cs in built]
     owner = np.repeat(np.arange(len(feats)), [len(f) for f in frames])
     fi = np.concatenate(frames).astype(int)
     # every candidate set's projections in one stacked pass, and one penetration call

@@ -61,14 +61,29 @@ class FeatureCache:
         key = frozenset(contacts)
         hit = self._store.get(key)
         if hit is None:
+            hit = self._infeasible_subset(key)
+        if hit is None:
             try:
                 hit = feature_for(self.table, key, self.geometry)
             except InfeasibleContactSet as e:
                 hit = e
-            self._store[key] = hit
+        self._store[key] = hit
         if isinstance(hit, InfeasibleContactSet):
             raise hit
         return hit if near is None else nearest_branch(hit, near)
+
+    def _infeasible_subset(self, key):
+        """The error of ``key`` if a subset one contact smaller is known to be infeasible, else None.
+
+        Every configuration of a set satisfies each of its subsets' contacts, within each
+        contact's validity range, so a subset with none leaves the set none either: the
+        (costlier) feature of the larger set is not solved for.
+        """
+        for c in sorted(key):
+            hit = self._store.get(key - {c})
+            if isinstance(hit, InfeasibleContactSet):
+                return InfeasibleContactSet(f"{{{', '.join(str(x) for x in sorted(key))}}}: without {c} already: {hit}")
+        return None
 
     def __len__(self):
         return len(self._store)
