@@ -135,6 +135,44 @@ def test_cache_returns_one_object_and_reraises(hole):
     assert len(cache) == 2
 
 
+def _vertex_edge_contacts(table):
+    """Every ve and ev contact of a table's parts."""
+    mv, fv, me, fe = table.mv_names, table.fv_names, table.me_names, table.fe_names
+    return [C("ve", v, e) for v in mv for e in fe] + [C("ev", e, v) for e in me for v in fv]
+
+
+def test_a_set_with_an_infeasible_subset_is_infeasible(hole):
+    """The cache's shortcut (a subset without configurations rules out its supersets) holds
+    for feature_for itself on random three-contact sets of the hole."""
+    rng = np.random.default_rng(3)
+    contacts = _vertex_edge_contacts(hole)
+    checked = 0
+    for _ in range(400):
+        trio = [contacts[k] for k in rng.choice(len(contacts), 3, replace=False)]
+        if len(reduce_contacts(trio, hole)) != 3:
+            continue
+        pairs = [trio[:2], trio[1:], [trio[0], trio[2]]]
+        if not any(_infeasible(hole, p) for p in pairs):
+            continue
+        checked += 1
+        assert _infeasible(hole, trio), trio
+        cache = FeatureCache(hole)
+        for p in pairs:
+            _infeasible(cache, p)  # the cache learns which pairs are infeasible
+        with pytest.raises(InfeasibleContactSet, match="without"):
+            cache.get(trio)
+    assert checked > 50, checked
+
+
+def _infeasible(table_or_cache, contacts):
+    get = table_or_cache.get if isinstance(table_or_cache, FeatureCache) else lambda cs: feature_for(table_or_cache, cs)
+    try:
+        get(contacts)
+    except InfeasibleContactSet:
+        return True
+    return False
+
+
 def test_two_applicable_wedge_branches():
     """A wedge between anti-parallel walls whose two theta* are both applicable (random polygon, seed 14)."""
     rng = np.random.default_rng(14)
