@@ -150,7 +150,7 @@ def score_candidates(table, features, poses, pairs_per_pose, params, window=2):
 
 def state_order(contacts):
     """Sort key of contact sets: states are numbered in this order (free space first)."""
-    return sorted(contacts)
+    return sorted((c.kind, c.moving, c.fixed) for c in contacts)  # Contact's own order, cheaper
 
 
 def score_set(table, features, cs, poses, params):
