@@ -82,25 +82,18 @@ def viterbi(cost, params, steps=None):
     robust = np.minimum(cost, params.outlier_cost)
     acc = robust[0].copy()
     back = np.zeros((n, s), dtype=np.int32)
-    if steps is not None:
-        w = params.switch_cost * np.asarray(steps, dtype=float)
-        np.fill_diagonal(w, np.inf)  # staying is the `stay` branch
+    states = np.arange(s)
+    if steps is None:
+        steps = 1 - np.eye(s, dtype=int)
+    w = params.switch_cost * np.asarray(steps, dtype=float)
+    np.fill_diagonal(w, np.inf)  # staying is the `stay` branch
     for i in range(1, n):
-        if steps is None:
-            best = np.full(s, int(np.argmin(acc)))
-            switch = acc[best] + params.switch_cost
-        else:
-            # only states within one switch of the best can beat its route (at most two
-            # switches into any other state), so only their rows are searched: exact
-            rows = np.flatnonzero(acc <= acc.min() + params.switch_cost)
-            via = acc[rows, None] + w[rows]  # via[r, k]: from state rows[r] into state k
-            pick = np.argmin(via, axis=0)
-            best = rows[pick]
-            switch = via[pick, np.arange(s)]
-        stay = acc
-        use_switch = switch < stay
-        back[i] = np.where(use_switch, best, np.arange(s))
-        acc = np.where(use_switch, switch, stay) + robust[i]
+        via = acc[:, None] + w  # via[r, k]: from state r into state k
+        best = np.argmin(via, axis=0)
+        switch = via[best, states]
+        use_switch = switch < acc
+        back[i] = np.where(use_switch, best, states)
+        acc = np.where(use_switch, switch, acc) + robust[i]
     labels = np.empty(n, dtype=np.int32)
     labels[-1] = int(np.argmin(acc))
     for i in range(n - 1, 0, -1):
