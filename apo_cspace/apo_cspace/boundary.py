@@ -122,16 +122,21 @@ def _passage_end(runs, i, states, max_len, implied):
     return None
 
 
-def drop_transit_runs(runs, max_len):
-    """Give interior runs of at most max_len frames to their neighbours (split in the middle)."""
+def drop_transit_runs(runs, max_len, adjacent=None):
+    """Give interior runs of at most max_len frames to their neighbours (split in the middle).
+
+    ``adjacent(a, b)`` (state ids; None = always True): whether state b may directly follow
+    state a. A short run between two that may not is kept: it is the state the part passed
+    through between them (a peg leaving one wall of a hole and turning flush on the other).
+    """
     runs = [list(r) for r in runs]
     k = 1
     while k < len(runs) - 1:
         sid, a, b = runs[k]
-        if b - a + 1 > max_len:
+        prev, nxt = runs[k - 1], runs[k + 1]
+        if b - a + 1 > max_len or (prev[0] != nxt[0] and adjacent is not None and not adjacent(prev[0], nxt[0])):
             k += 1
             continue
-        prev, nxt = runs[k - 1], runs[k + 1]
         if prev[0] == nxt[0]:
             runs[k - 1 : k + 2] = [[prev[0], prev[1], nxt[2]]]
         else:

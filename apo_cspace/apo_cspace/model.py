@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from apo_contacts.collision import COLLISION_TOL, penetration_depth
-from apo_contacts.contacts import Contact, format_contact_set
+from apo_contacts.contacts import Contact, format_contact_set, reduce_contacts
 from apo_contacts.detect import detect_pairs, true_contacts
 from apo_contacts.features import FeatureTable
 from apo_cspace.boundary import drop_transit_runs, refine_boundaries
@@ -179,10 +179,11 @@ def build_model(scene, t, poses, params=None, progress=None, candidates=None):
     seg = _with_neighbour_states(seg, cands.states, table, features, poses, params, steps)
     window = n // params.boundary_frames if params.boundary_frames else 0
     transit = max(1, n // params.transit_frames) if params.transit_frames else 0
-    runs = drop_transit_runs(seg.runs, transit)
+    adjacent = _adjacency(table, features, cands.states, steps)
+    runs = drop_transit_runs(seg.runs, transit, adjacent)
     if window:
         runs = refine_boundaries(table, t, poses, runs, cands.states, window, lambda cs: _implied(table, cs))
-        runs = drop_transit_runs(runs, transit)  # a boundary moved onto its neighbour's
+        runs = drop_transit_runs(runs, transit, adjacent)  # a boundary moved onto its neighbour's
     if runs != seg.runs:
         seg = _relabel(seg, runs, cands.states, table, features, poses, params.selection, params.segmentation.outlier_cost)
     segments = [
@@ -232,6 +233,23 @@ def _features_meet(table, features, a, b):
     except InfeasibleContactSet:
         return False
     return True
+
+
+def _adjacency(table, features, states, steps):
+    """adjacent(a, b) for state ids: whether the part can pass from states[a] to states[b] with
+    no time in between. One contact event can; two (one contact lost, another made) only where
+    the two states' features meet, i.e. where the feature of their union exists: elsewhere the
+    part must have moved through their common contacts' state for a while."""
+    def adjacent(a, b):
+        if steps[a, b] <= 1:
+            return True
+        try:
+            features.get(reduce_contacts(states[a] | states[b], table))
+        except InfeasibleContactSet:
+            return False
+        return True
+
+    return adjacent
 
 
 def _same_place(table, c, d):

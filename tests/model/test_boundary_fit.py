@@ -11,7 +11,7 @@ import math
 import numpy as np
 import pytest
 
-from apo_cspace.boundary import hinge_sse, kink_sse, merge_passed_vertices
+from apo_cspace.boundary import drop_transit_runs, hinge_sse, kink_sse, merge_passed_vertices
 from apo_cspace.evaluate import score_model
 from apo_cspace.model import ModelParams, build_model
 from apo_cspace.synth import generate, load_builtin
@@ -68,3 +68,27 @@ def test_hard_seeds_reach_98_percent(name, frames, seed):
     scene, demo, model = _model(name, frames, seed)
     score = score_model(scene, demo, model)
     assert score.sequence_ok and score.contact_accuracy >= 0.98, score.contact_accuracy
+
+
+def test_a_short_run_between_states_that_cannot_follow_each_other_stays():
+    runs = [(0, 0, 20), (1, 21, 21), (2, 22, 40)]
+    assert drop_transit_runs(runs, 1) == [(0, 0, 20), (2, 21, 40)]
+    assert drop_transit_runs(runs, 1, lambda a, b: {a, b} != {0, 2}) == runs
+    back = [(0, 0, 20), (1, 21, 21), (0, 22, 40)]  # the same state on both sides: merged
+    assert drop_transit_runs(back, 1, lambda a, b: False) == [(0, 0, 40)]
+
+
+def test_a_peg_turning_flush_against_the_other_wall_keeps_that_segment():
+    """Tilted peg leaving the left wall of the hole and turning flush on the right one
+    (execution bench, bundled seed 189): the single frame the Viterbi gave that facet was
+    dropped as a transit, and the two remaining neighbours' features never meet (the peg
+    cannot be flush on the right wall and on the left corner at once): the path was
+    bridged through the part and the robot refused the model."""
+    from apo_execution.bench import demo_of
+
+    scene, demo, sxy = demo_of("bundled", "peg-in-hole-tilted", 189)
+    model = build_model(scene, demo.t, demo.observed, ModelParams.for_scene(scene, sxy))
+    score = score_model(scene, demo, model)
+    assert score.sequence_ok, [str(sorted(map(str, s))) for s in score.model_sequence]
+    assert not any(s.infeasible for s in model.segments)
+    assert all(s.transition_info.get("method") != "bridged" for s in model.segments)
