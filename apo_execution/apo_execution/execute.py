@@ -102,11 +102,11 @@ class Execution:
         else:
             q_ref, qd_ref, k = self.traj.sample(t)
         seg = int(self.path.segment_of[self.traj.index[k]]) if k is not None else -1
-        if self.hybrid is not None:
+        contacts = self.path.segments[seg].contacts if seg >= 0 and self.hold_q is None else ()
+        if self.hybrid is not None and contacts:
             q, qd = sim.state()
-            contacts = self.path.segments[seg].contacts if seg >= 0 and self.hold_q is None else ()
             sim.force_xy(self.hybrid.force(contacts, q_ref, qd_ref, q, qd), q_ref[2], qd_ref[2])
-        else:
+        else:  # free space (and holding): position control, which tracks tighter than the impedance
             sim.command(q_ref, qd_ref)
         if self.frame_times and t >= self.frame_times[0]:
             self.frame_times.pop(0)

@@ -1,6 +1,9 @@
 """Force-reference control (the paper's force references): a small force along each c-surface
 normal of the segment's contact set (where its features overlap), stiff impedance along the
 tangent directions, on the translational axes; the wrist angle stays position-controlled.
+Only contact segments use it: in free space there is no normal to press along, and the
+executor position-controls all axes there (the impedance law overshot a free approach that
+runs microns inside a wall's line by 12 um and caught the peg's corner on the wall's top).
 
 Force f = k P_t e + k_n P_n e + D de - F sum_r n_r over (x, y), with n_r the xy parts of the
 contact normals (signed-distance gradients, > 0 outside), P_n the projector onto their span

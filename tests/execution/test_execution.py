@@ -42,6 +42,21 @@ def test_valid_path_succeeds_at_tight_clearance(mode):
         assert res["segments"][1]["peak_contact_force_n"] < 0.1
 
 
+def test_hybrid_mode_tracks_a_free_approach_that_hugs_the_wall_line():
+    """Generated 0.2 mm hole (grid cell 0.2 mm, 0.2 mm / 0.1 deg noise, seed 4): the modeled
+    approach runs 4-20 um inside the right wall's line. Under the impedance law in free space
+    the gantry overshot it by 12 um, the peg's corner landed on the wall's top and it jammed;
+    free space is now position-controlled in hybrid mode too."""
+    import math
+
+    from apo_execution.bench import demo_of, evaluate
+
+    sc, demo, sxy = demo_of("grid", (0.2, 0.0002, math.radians(0.1)), 4)
+    rec, _ = evaluate(sc, demo, sxy, ("model-hybrid",))
+    assert rec["model-hybrid"]["success"] and not rec["model-hybrid"]["jammed"], rec["model-hybrid"]
+    assert rec["model-hybrid"]["peak_contact_force_n"] < 5.0
+
+
 def test_penetrating_path_is_refused_and_nothing_moves():
     sc = scene(half_gap=0.0101)
     ex = Execution(sc, _path(sc, x=0.001))  # 1 mm off: runs through the wall
