@@ -12,6 +12,10 @@ for where polynomials need one or two (on the bundled demos at 64 frames the cor
 error fell by 5-15%). The number of terms J is chosen per coordinate by generalised
 cross-validation (GCV = n RSS / (n - df)^2), so a straight slide gets a line and a curved
 one as many terms as the data support.
+
+The candidates of one end condition (terms = 0 .. J) have nested columns, so a single QR of
+the widest design gives all of their solutions and residuals at once (_nested_candidates);
+a zero-slope end is eliminated through its condition first, which keeps the nesting.
 """
 
 import math
@@ -90,24 +94,107 @@ def fit_pinned(t, u, t0, t1, start=None, end=None, rest="auto", noise=None):
 def _candidates(b, rhs, ends, hats, pins, modes, max_terms):
     """Least-squares fits of all coordinates at once for every end condition and number of
     bubble terms: (None, cols, solution (len(cols), d), mode, terms, rss (d,), df)."""
-    n = len(b)
     out = []
     for mode in modes:
-        for terms in range(max_terms + sum(mode) + 1):
-            cols = ends + list(range(2, 2 + terms))
-            if not any(mode):
-                if len(cols) >= n:
-                    break
-                sol = np.linalg.lstsq(b[:, cols], rhs, rcond=None)[0] if cols else np.zeros((0, rhs.shape[1]))
-                df = len(cols)
-            else:
-                sol, df = _constrained_solve(b, rhs, cols, terms, mode, hats, pins)
-                if sol is None:
-                    continue
-                if df >= n:
-                    break
-            fit = b[:, cols] @ sol if cols else 0.0
-            out.append((None, cols, sol, mode, terms, np.sum((rhs - fit) ** 2, axis=0), df))
+        nested = _nested_candidates(b, rhs, ends, pins, mode, max_terms + sum(mode))
+        out += nested if nested is not None else _general_candidates(b, rhs, ends, hats, pins, mode, max_terms)
+    return out
+
+
+RANK_TOL = 1e-10  # |R_kk| below this times the largest: the nested design is treated as singular
+
+
+def _nested_candidates(b, rhs, ends, pins, mode, n_terms):
+    """_candidates of one end condition from one QR: None where it does not apply.
+
+    The columns of terms = 0, 1, .. are nested (the ends, then bubbles 0 .. terms - 1), so
+    the QR of the widest design gives every prefix: its solution by back-substitution on the
+    leading block of R, its RSS as the full fit's plus the dropped components of Q^T y.
+    A rest end's value is eliminated by its zero-slope condition (_rest_map), which keeps
+    the columns nested; two conditions (both free ends at rest) and a singular design are
+    left to _general_candidates.
+    """
+    n, d = rhs.shape
+    m, off = _rest_map(ends, pins, mode, n_terms, d)
+    if m is None:
+        return None
+    full = b[:, ends + list(range(2, 2 + n_terms))]
+    x, y = full @ m, rhs - full @ off
+    lead = m.shape[1] - n_terms  # columns before the bubbles: the ends not eliminated
+    k_max = min(m.shape[1], n - 1)  # a candidate keeps at least one degree of freedom
+    if lead > k_max:
+        return []
+    # R of [x y]: R[:k, :k] is the QR of the first k columns, R[:k, k_max:] = Q^T y, and the
+    # rows below k_max hold the residual of the widest fit (column norms = its RSS)
+    r = np.linalg.qr(np.hstack([x[:, :k_max], y]), mode="r")
+    diag = np.abs(np.diag(r[:k_max, :k_max]))
+    if k_max and diag.min() <= RANK_TOL * diag.max():
+        return None
+    qty = r[:k_max, k_max:]
+    parts = np.vstack([qty**2, np.sum(r[k_max:, k_max:] ** 2, axis=0)])
+    rss = np.cumsum(parts[::-1], axis=0)[::-1]  # rss[k]: the fit of the first k columns
+    # z of the first k columns is R[:k, :k]^-1 (Q^T y)[:k], the leading block of R^-1 (upper
+    # triangular) applied: a running sum of its columns times (Q^T y) rows
+    r_inv = np.linalg.inv(r[:k_max, :k_max]) if k_max else np.zeros((0, 0))
+    z = np.cumsum(r_inv[:, :, None] * qty[None], axis=1)  # z[:, k - 1]: first k columns
+    sols = np.einsum("ij,jkd->kid", m[:, :k_max], z) + off  # (k_max, width, d)
+    out = []
+    for terms in range(k_max - lead + 1):
+        k, cols = lead + terms, ends + list(range(2, 2 + terms))
+        sol = sols[k - 1, : len(cols)] if k else off[: len(cols)]
+        out.append((None, cols, sol, mode, terms, rss[k], k))
+    return out
+
+
+def _rest_map(ends, pins, mode, n_terms, d):
+    """(m, off): the coefficients over ``ends`` + bubbles 0 .. n_terms - 1 as m z + off, z the
+    unknowns left by the zero-slope condition of ``mode``; (None, None) for two conditions.
+
+    An end at rest takes its value from the other end and the bubbles (end: b = a + sum_j c_j,
+    start: a = b + sum_j (-1)^j c_j, _end_rows); a pinned other end gives the offset.
+    """
+    width = len(ends) + n_terms
+    if sum(mode) > 1:
+        return None, None
+    if not any(mode):
+        return np.eye(width), np.zeros((width, d))
+    held = mode.index(1)
+    other = 1 - held
+    keep = [e for e in ends if e != held] + list(range(2, 2 + n_terms))  # z, by coefficient index
+    rows = ends + list(range(2, 2 + n_terms))
+    m = np.zeros((width, len(keep)))
+    off = np.zeros((width, d))
+    for i, c in enumerate(rows):
+        if c != held:
+            m[i, keep.index(c)] = 1.0
+            continue
+        if pins[other] is None:
+            m[i, keep.index(other)] = 1.0
+        else:
+            off[i] = pins[other]
+        m[i, len(keep) - n_terms :] = 1.0 if held == 1 else (-1.0) ** np.arange(n_terms)
+    return m, off
+
+
+def _general_candidates(b, rhs, ends, hats, pins, mode, max_terms):
+    """_candidates of one end condition, one least-squares solve per number of terms."""
+    n = len(b)
+    out = []
+    for terms in range(max_terms + sum(mode) + 1):
+        cols = ends + list(range(2, 2 + terms))
+        if not any(mode):
+            if len(cols) >= n:
+                break
+            sol = np.linalg.lstsq(b[:, cols], rhs, rcond=None)[0] if cols else np.zeros((0, rhs.shape[1]))
+            df = len(cols)
+        else:
+            sol, df = _constrained_solve(b, rhs, cols, terms, mode, hats, pins)
+            if sol is None:
+                continue
+            if df >= n:
+                break
+        fit = b[:, cols] @ sol if cols else 0.0
+        out.append((None, cols, sol, mode, terms, np.sum((rhs - fit) ** 2, axis=0), df))
     return out
 
 
