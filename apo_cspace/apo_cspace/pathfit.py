@@ -66,9 +66,10 @@ def fit_pinned(t, u, t0, t1, start=None, end=None, rest="auto", noise=None):
         b = _basis(t, t0, span, width)
         rhs = u - b[:, :2] @ coef[:2]
         cands = _candidates(b, rhs, [k for k in (0, 1) if pins[k] is None], coef[:2], pins, modes, max_terms)
+        rss_all = [c[5].tolist() for c in cands]  # Python floats: cheaper to compare than numpy scalars
         for j in range(d):
-            per = [(n * c[5][j] / (n - c[6]) ** 2, c[1], c[2][:, j], c[3], c[4], float(c[5][j]), c[6])
-                   for c in cands]
+            per = [(n * r[j] / (n - c[6]) ** 2, c[1], c[2][:, j], c[3], c[4], r[j], c[6])
+                   for c, r in zip(cands, rss_all, strict=True)]
             known = None if noise is None else (float(noise[0][j]), noise[1])
             best = _choose(per, n, known) if per else None
             if best is None:  # fewer points than free ends: the minimum-norm exact fit
@@ -108,8 +109,8 @@ def _nested_candidates(b, rhs, ends, pins, mode, n_terms):
     """_candidates of one end condition from one QR: None where it does not apply.
 
     The columns of terms = 0, 1, .. are nested (the ends, then bubbles 0 .. terms - 1), so
-    the QR of the widest design gives every prefix: its solution by back-substitution on the
-    leading block of R, its RSS as the full fit's plus the dropped components of Q^T y.
+    the R of the widest design with y appended gives every prefix: its solution from the
+    leading block of R and Q^T y, its RSS from the components of Q^T y it leaves out.
     A rest end's value is eliminated by its zero-slope condition (_rest_map), which keeps
     the columns nested; two conditions (both free ends at rest) and a singular design are
     left to _general_candidates.
@@ -118,26 +119,25 @@ def _nested_candidates(b, rhs, ends, pins, mode, n_terms):
     m, off = _rest_map(ends, pins, mode, n_terms, d)
     if m is None:
         return None
-    full = b[:, ends + list(range(2, 2 + n_terms))]
-    x, y = full @ m, rhs - full @ off
     lead = m.shape[1] - n_terms  # columns before the bubbles: the ends not eliminated
     k_max = min(m.shape[1], n - 1)  # a candidate keeps at least one degree of freedom
     if lead > k_max:
         return []
-    # R of [x y]: R[:k, :k] is the QR of the first k columns, R[:k, k_max:] = Q^T y, and the
-    # rows below k_max hold the residual of the widest fit (column norms = its RSS)
-    r = np.linalg.qr(np.hstack([x[:, :k_max], y]), mode="r")
-    diag = np.abs(np.diag(r[:k_max, :k_max]))
+    full = b[:, ends + list(range(2, 2 + n_terms))]
+    x, y = (full[:, :k_max], rhs) if not any(mode) else (full @ m[:, :k_max], rhs - full @ off)
+    # R of [x y]: R[:k, :k] is the R of the first k columns and R[:k, y] = Q^T y, so the squares
+    # in y's columns of R summed from row k down are the RSS of the fit by the first k columns
+    r = np.linalg.qr(np.hstack([x, y]), mode="r")
+    diag = np.abs(r.diagonal()[:k_max])
     if k_max and diag.min() <= RANK_TOL * diag.max():
         return None
+    rss = np.cumsum(r[::-1, k_max:] ** 2, axis=0)[::-1]
+    # the solution by the first k columns is R[:k, :k]^-1 (Q^T y)[:k], and R[:k, :k]^-1 is the
+    # leading block of R^-1 (upper triangular): a running sum of its columns times Q^T y's rows
     qty = r[:k_max, k_max:]
-    parts = np.vstack([qty**2, np.sum(r[k_max:, k_max:] ** 2, axis=0)])
-    rss = np.cumsum(parts[::-1], axis=0)[::-1]  # rss[k]: the fit of the first k columns
-    # z of the first k columns is R[:k, :k]^-1 (Q^T y)[:k], the leading block of R^-1 (upper
-    # triangular) applied: a running sum of its columns times (Q^T y) rows
     r_inv = np.linalg.inv(r[:k_max, :k_max]) if k_max else np.zeros((0, 0))
-    z = np.cumsum(r_inv[:, :, None] * qty[None], axis=1)  # z[:, k - 1]: first k columns
-    sols = np.einsum("ij,jkd->kid", m[:, :k_max], z) + off  # (k_max, width, d)
+    z = np.cumsum(r_inv[:, :, None] * qty[None], axis=1).transpose(1, 0, 2)  # z[k - 1]: k columns
+    sols = z if not any(mode) else np.einsum("ij,kjd->kid", m[:, :k_max], z) + off
     out = []
     for terms in range(k_max - lead + 1):
         k, cols = lead + terms, ends + list(range(2, 2 + terms))
@@ -350,9 +350,19 @@ def _equality_lstsq(a, y, c, h):
 
 def _basis(tt, t0, span, terms):
     """(M, 2 + terms): the two end-point hats, then the bubbles s (1 - s) P_j(2 s - 1)."""
-    s = np.clip((np.asarray(tt, dtype=float) - t0) / span, 0.0, 1.0)
-    bubbles = np.polynomial.legendre.legvander(2 * s - 1, max(terms - 1, 0))[:, :terms]
-    return np.column_stack([1.0 - s, s, (s * (1 - s))[:, None] * bubbles])
+    s = np.minimum(np.maximum((np.asarray(tt, dtype=float) - t0) / span, 0.0), 1.0)
+    out = np.empty((2 + terms, len(s)))  # filled by rows, returned transposed
+    np.subtract(1.0, s, out=out[0])
+    out[1] = s
+    if terms:
+        # Bonnet's recurrence, in legvander's order of operations (same values, less overhead)
+        x, bubble = 2 * s - 1, s * (1 - s)
+        prev, cur = 1.0, x  # P_0, P_1
+        out[2] = bubble
+        for j in range(1, terms):
+            np.multiply(bubble, cur, out=out[2 + j])
+            prev, cur = cur, (cur * x * (2 * j + 1) - prev * j) / (j + 1)
+    return out.T
 
 
 def fit_chain(pieces, fixed=None, rest=None):

@@ -51,3 +51,11 @@ def test_two_rest_conditions_and_singular_designs_take_the_general_path():
     same = np.repeat(b[:1], 12, axis=0)  # every observation at one time
     assert _nested_candidates(same, rhs, ends, pins, (0, 0), 3) is None
 
+
+def test_basis_matches_legvander():
+    s = np.linspace(-0.2, 1.3, 31)
+    for terms in range(9):
+        c = np.clip(s, 0.0, 1.0)
+        bubbles = np.polynomial.legendre.legvander(2 * c - 1, max(terms - 1, 0))[:, :terms]
+        expected = np.column_stack([1 - c, c, (c * (1 - c))[:, None] * bubbles])
+        np.testing.assert_array_equal(_basis(s, 0.0, 1.0, terms), expected)
