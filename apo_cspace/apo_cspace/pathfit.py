@@ -338,7 +338,8 @@ def _equality_lstsq(a, y, c, h):
     _, sv, vt = np.linalg.svd(c)
     rank = int(np.sum(sv > 1e-10 * max(1.0, sv.max(initial=0.0))))
     x0 = np.linalg.lstsq(c, h, rcond=None)[0]
-    if not np.allclose(c @ x0, h, atol=1e-9 * max(1.0, float(np.abs(h).max(initial=0.0)))):
+    atol = 1e-9 * max(1.0, float(np.abs(h).max(initial=0.0)))
+    if not np.all(np.abs(c @ x0 - h) <= atol + 1e-5 * np.abs(h)):  # np.allclose's test, less overhead
         return None, 0
     null = vt[rank:].T
     df = a.shape[1] - rank
@@ -386,16 +387,18 @@ def fit_chain(pieces, fixed=None, rest=None):
         out[k] = np.asarray(v, dtype=float).reshape(d)
     free = [k for k in range(m) if k not in fixed]
     col = {k: c for c, k in enumerate(free)}
+    # each piece's basis once, for its most terms: fewer terms are its leading columns
+    bases = [_basis(np.asarray(t, dtype=float), t0, max(t1 - t0, 1e-12), max(int(n) for n in terms))
+             for t, _, t0, t1, terms in pieces]
     for j in range(d):
         n_cols = len(free) + sum(int(p[4][j]) for p in pieces)
         rows, rhs = [], []
         start = len(free)
-        for k, (t, u, t0, t1, terms) in enumerate(pieces):
-            t = np.asarray(t, dtype=float)
+        for k, (t, u, _, _, terms) in enumerate(pieces):
             if not len(t):
                 start += int(terms[j])
                 continue
-            b = _basis(t, t0, max(t1 - t0, 1e-12), int(terms[j]))
+            b = bases[k][:, : 2 + int(terms[j])]
             a = np.zeros((len(t), n_cols))
             y = np.asarray(u, dtype=float)[:, j].copy()
             for e, kk in ((0, k), (1, k + 1)):
