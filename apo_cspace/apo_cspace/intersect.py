@@ -133,10 +133,13 @@ def fit_at_transition(ta, ya, tb, yb, t_star, fit="kink"):
     average of the two sides' means. One sample: that sample.
     """
     ya, yb = np.atleast_2d(ya), np.atleast_2d(yb)
+    if fit in ("mean", "nearest"):  # np.mean's values, without its overhead (one pose a side here)
+        if len(ya) and len(yb):
+            return 0.5 * (np.add.reduce(ya, axis=0) / len(ya) + np.add.reduce(yb, axis=0) / len(yb))
+        y = ya if len(ya) else yb
+        return np.add.reduce(y, axis=0) / len(y)
     y = np.concatenate([ya, yb])
     dt = np.concatenate([ta, tb]) - t_star
-    if fit in ("mean", "nearest"):
-        return 0.5 * (ya.mean(axis=0) + yb.mean(axis=0)) if len(ya) and len(yb) else y.mean(axis=0)
     if fit == "kink" and len(ya) >= 2 and len(yb) >= 2:
         side = np.r_[np.ones(len(ya)), np.zeros(len(yb))]
         x = np.column_stack([np.ones(len(y)), dt * side, dt * (1 - side)])
@@ -169,21 +172,25 @@ def _on_feature(feat, ta, obs_a, tb, obs_b, t_star, q_ref, fit):
         u = (nearest_params(feat, q_ref[None]) if feat.dimension == 1 else feat.params(q_ref[None]))[0]
     else:
         u = fit_at_transition(ta, feat.params(obs_a), tb, feat.params(obs_b), t_star, fit)
+    q = feat.point(u[None, :])
     if feat.dimension == 1:
-        u = _clamp_to_valid(feat, u)
-    q = feat.point(u[None, :])[0]
+        clamped = _clamp_to_valid(feat, u, q)
+        if clamped[0] != u[0]:
+            q = feat.point(clamped[None, :])
+    q = q[0]
     q[2] = unwrap_to(q[2], q_ref[2])
     return q
 
 
-def _clamp_to_valid(feat, u):
+def _clamp_to_valid(feat, u, q=None):
     """A 1-D parameter moved to the nearest end of the feature's valid intervals when outside them.
 
     Noise can place the fitted transition just past the end of the union edge's valid part
     (typically where the edge ends at a vertex); the true transition lies inside it.
+    ``q`` = feat.point(u[None, :]) when the caller has it.
     """
     x = float(u[0])
-    if feat.margin_on(feat.point(u[None, :]))[0] >= 0:  # inside: no need for the intervals
+    if feat.margin_on(feat.point(u[None, :]) if q is None else q)[0] >= 0:  # inside: no need for the intervals
         return u
     best, best_d = x, np.inf
     periodic = feat.param_names == ("theta",)

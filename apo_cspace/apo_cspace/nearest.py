@@ -25,9 +25,9 @@ def nearest_params(feature, q, iterations=ITERATIONS):
         return u
     w = np.array([1.0, 1.0, feature.table.m_radius])
     names = tuple(feature.param_names)
-    limit = np.array([MAX_THETA_STEP if n == "theta" else np.inf for n in names])
     if d == 1 and hasattr(feature, "point_and_tangent"):
-        return _nearest_on_curve(feature, q, u, w, limit[0], iterations)
+        return _nearest_on_curve(feature, q, u, w, MAX_THETA_STEP if names[0] == "theta" else np.inf, iterations)
+    limit = np.array([MAX_THETA_STEP if n == "theta" else np.inf for n in names])
     for _ in range(iterations):
         f = feature.point(u)
         r = (f - q) * w
@@ -50,18 +50,23 @@ def nearest_params(feature, q, iterations=ITERATIONS):
 
 
 def _nearest_on_curve(feature, q, u, w, limit, iterations):
-    """nearest_params for a 1-D feature with an analytic tangent: scalar Gauss-Newton steps."""
+    """nearest_params for a 1-D feature with an analytic tangent: scalar Gauss-Newton steps.
+
+    The same steps as the general loop, with the reductions as ufunc calls: on the one-point
+    calls of transition placement numpy's per-call overhead is most of the cost.
+    """
     u = u[:, 0].copy()
+    q_theta = q[:, 2]
     for _ in range(iterations):
         f, df = feature.point_and_tangent(u[:, None])
         r = (f - q) * w
-        r[:, 2] = _wrap(f[:, 2] - q[:, 2]) * w[2]
+        r[:, 2] = _wrap(f[:, 2] - q_theta) * w[2]
         jw = df * w
-        delta = -np.sum(jw * r, axis=1) / (np.sum(jw * jw, axis=1) + 1e-12)
-        delta = np.clip(delta, -limit, limit)
-        delta = np.where(np.isfinite(delta), delta, 0.0)
+        delta = -np.add.reduce(jw * r, axis=1) / (np.add.reduce(jw * jw, axis=1) + 1e-12)
+        delta = np.minimum(np.maximum(delta, -limit), limit)  # np.clip, without its dispatch
+        delta[~np.isfinite(delta)] = 0.0
         u += delta
-        if np.max(np.abs(delta)) < 1e-10:
+        if np.abs(delta).max() < 1e-10:
             break
     return u[:, None]
 
