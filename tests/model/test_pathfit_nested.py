@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from apo_cspace.pathfit import _basis, _general_candidates, _nested_candidates, _rest_modes
+from apo_cspace import pathfit
+from apo_cspace.pathfit import _basis, _general_candidates, _nested_candidates, _rest_modes, fit_pinned
 
 CASES = [  # (start pinned, end pinned, rest rule)
     (False, False, "auto"),
@@ -24,7 +25,7 @@ def _problem(rng, start_pinned, end_pinned, n):
     return b, u - b[:, :2] @ hats, [k for k in (0, 1) if pins[k] is None], hats, pins
 
 
-@pytest.mark.parametrize("n", [3, 5, 9, 40])
+@pytest.mark.parametrize("n", [1, 2, 3, 5, 9, 40])
 @pytest.mark.parametrize("case", CASES)
 def test_nested_solve_agrees_with_plain_least_squares(case, n):
     rng = np.random.default_rng(n)
@@ -43,6 +44,27 @@ def test_nested_solve_agrees_with_plain_least_squares(case, n):
                 np.testing.assert_allclose(f[2], p[2], rtol=1e-8, atol=1e-10)
                 np.testing.assert_allclose(f[5], p[5], rtol=1e-8, atol=1e-14)
 
+
+
+def test_fit_pinned_chooses_as_with_one_solve_per_candidate(monkeypatch):
+    rng = np.random.default_rng(7)
+    runs = []
+    for _ in range(40):
+        n = int(rng.integers(4, 30))
+        t = np.sort(rng.uniform(0.0, 1.0, n))
+        s = t * t * (3 - 2 * t)  # an ease-in-out: rests at both ends
+        u = np.stack([s, 0.3 * t, np.sin(3 * t)], axis=1) + rng.normal(0.0, 0.01, (n, 3))
+        start = None if rng.random() < 0.6 else u[0]
+        end = None if rng.random() < 0.6 else u[-1]
+        noise = None if rng.random() < 0.5 else (np.full(3, 1e-4), 50)
+        runs.append((t, u, start, end, noise))
+    fast = [fit_pinned(t, u, 0.0, 1.0, start, end, noise=noise) for t, u, start, end, noise in runs]
+    monkeypatch.setattr(pathfit, "_nested_candidates", lambda *args: None)
+    for (t, u, start, end, noise), f in zip(runs, fast, strict=True):
+        p = fit_pinned(t, u, 0.0, 1.0, start, end, noise=noise)
+        assert (f.terms, f.rest, f.df) == (p.terms, p.rest, p.df)
+        np.testing.assert_allclose(f.rss, p.rss, rtol=1e-8)
+        np.testing.assert_allclose(f(np.linspace(0, 1, 21)), p(np.linspace(0, 1, 21)), atol=1e-10)
 
 def test_two_rest_conditions_and_singular_designs_take_the_general_path():
     rng = np.random.default_rng(0)
