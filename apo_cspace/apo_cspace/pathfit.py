@@ -12,6 +12,10 @@ for where polynomials need one or two (on the bundled demos at 64 frames the cor
 error fell by 5-15%). The number of terms J is chosen per coordinate by generalised
 cross-validation (GCV = n RSS / (n - df)^2), so a straight slide gets a line and a curved
 one as many terms as the data support.
+
+The candidates of one end condition (terms = 0 .. J) have nested columns, so a single QR of
+the widest design gives all of their solutions and residuals at once (_nested_candidates);
+a zero-slope end is eliminated through its condition first, which keeps the nesting.
 """
 
 import math
@@ -62,9 +66,10 @@ def fit_pinned(t, u, t0, t1, start=None, end=None, rest="auto", noise=None):
         b = _basis(t, t0, span, width)
         rhs = u - b[:, :2] @ coef[:2]
         cands = _candidates(b, rhs, [k for k in (0, 1) if pins[k] is None], coef[:2], pins, modes, max_terms)
+        rss_all = [c[5].tolist() for c in cands]  # Python floats: cheaper to compare than numpy scalars
         for j in range(d):
-            per = [(n * c[5][j] / (n - c[6]) ** 2, c[1], c[2][:, j], c[3], c[4], float(c[5][j]), c[6])
-                   for c in cands]
+            per = [(n * r[j] / (n - c[6]) ** 2, c[1], c[2][:, j], c[3], c[4], r[j], c[6])
+                   for c, r in zip(cands, rss_all, strict=True)]
             known = None if noise is None else (float(noise[0][j]), noise[1])
             best = _choose(per, n, known) if per else None
             if best is None:  # fewer points than free ends: the minimum-norm exact fit
@@ -90,24 +95,106 @@ def fit_pinned(t, u, t0, t1, start=None, end=None, rest="auto", noise=None):
 def _candidates(b, rhs, ends, hats, pins, modes, max_terms):
     """Least-squares fits of all coordinates at once for every end condition and number of
     bubble terms: (None, cols, solution (len(cols), d), mode, terms, rss (d,), df)."""
-    n = len(b)
     out = []
     for mode in modes:
-        for terms in range(max_terms + sum(mode) + 1):
-            cols = ends + list(range(2, 2 + terms))
-            if not any(mode):
-                if len(cols) >= n:
-                    break
-                sol = np.linalg.lstsq(b[:, cols], rhs, rcond=None)[0] if cols else np.zeros((0, rhs.shape[1]))
-                df = len(cols)
-            else:
-                sol, df = _constrained_solve(b, rhs, cols, terms, mode, hats, pins)
-                if sol is None:
-                    continue
-                if df >= n:
-                    break
-            fit = b[:, cols] @ sol if cols else 0.0
-            out.append((None, cols, sol, mode, terms, np.sum((rhs - fit) ** 2, axis=0), df))
+        nested = _nested_candidates(b, rhs, ends, pins, mode, max_terms + sum(mode))
+        out += nested if nested is not None else _general_candidates(b, rhs, ends, hats, pins, mode, max_terms)
+    return out
+
+
+RANK_TOL = 1e-10  # |R_kk| below this times the largest: the nested design is treated as singular
+
+
+def _nested_candidates(b, rhs, ends, pins, mode, n_terms):
+    """_candidates of one end condition from one QR: None where it does not apply.
+
+    The columns of terms = 0, 1, .. are nested (the ends, then bubbles 0 .. terms - 1), so
+    the R of the widest design with y appended gives every prefix: its solution from the
+    leading block of R and Q^T y, its RSS from the components of Q^T y it leaves out.
+    A rest end's value is eliminated by its zero-slope condition (_rest_map), which keeps
+    the columns nested; two conditions (both free ends at rest) and a singular design are
+    left to _general_candidates.
+    """
+    n, d = rhs.shape
+    m, off = _rest_map(ends, pins, mode, n_terms, d)
+    if m is None:
+        return None
+    lead = m.shape[1] - n_terms  # columns before the bubbles: the ends not eliminated
+    k_max = min(m.shape[1], n - 1)  # a candidate keeps at least one degree of freedom
+    if lead > k_max:
+        return []
+    full = b[:, ends + list(range(2, 2 + n_terms))]
+    x, y = (full[:, :k_max], rhs) if not any(mode) else (full @ m[:, :k_max], rhs - full @ off)
+    # R of [x y]: R[:k, :k] is the R of the first k columns and R[:k, y] = Q^T y, so the squares
+    # in y's columns of R summed from row k down are the RSS of the fit by the first k columns
+    r = np.linalg.qr(np.hstack([x, y]), mode="r")
+    diag = np.abs(r.diagonal()[:k_max])
+    if k_max and diag.min() <= RANK_TOL * diag.max():
+        return None
+    rss = np.cumsum(r[::-1, k_max:] ** 2, axis=0)[::-1]
+    # the solution by the first k columns is R[:k, :k]^-1 (Q^T y)[:k], and R[:k, :k]^-1 is the
+    # leading block of R^-1 (upper triangular): a running sum of its columns times Q^T y's rows
+    qty = r[:k_max, k_max:]
+    r_inv = np.linalg.inv(r[:k_max, :k_max]) if k_max else np.zeros((0, 0))
+    z = np.cumsum(r_inv[:, :, None] * qty[None], axis=1).transpose(1, 0, 2)  # z[k - 1]: k columns
+    sols = z if not any(mode) else np.einsum("ij,kjd->kid", m[:, :k_max], z) + off
+    out = []
+    for terms in range(k_max - lead + 1):
+        k, cols = lead + terms, ends + list(range(2, 2 + terms))
+        sol = sols[k - 1, : len(cols)] if k else off[: len(cols)]
+        out.append((None, cols, sol, mode, terms, rss[k], k))
+    return out
+
+
+def _rest_map(ends, pins, mode, n_terms, d):
+    """(m, off): the coefficients over ``ends`` + bubbles 0 .. n_terms - 1 as m z + off, z the
+    unknowns left by the zero-slope condition of ``mode``; (None, None) for two conditions.
+
+    An end at rest takes its value from the other end and the bubbles (end: b = a + sum_j c_j,
+    start: a = b + sum_j (-1)^j c_j, _end_rows); a pinned other end gives the offset.
+    """
+    width = len(ends) + n_terms
+    if sum(mode) > 1:
+        return None, None
+    if not any(mode):
+        return np.eye(width), np.zeros((width, d))
+    held = mode.index(1)
+    other = 1 - held
+    keep = [e for e in ends if e != held] + list(range(2, 2 + n_terms))  # z, by coefficient index
+    rows = ends + list(range(2, 2 + n_terms))
+    m = np.zeros((width, len(keep)))
+    off = np.zeros((width, d))
+    for i, c in enumerate(rows):
+        if c != held:
+            m[i, keep.index(c)] = 1.0
+            continue
+        if pins[other] is None:
+            m[i, keep.index(other)] = 1.0
+        else:
+            off[i] = pins[other]
+        m[i, len(keep) - n_terms :] = 1.0 if held == 1 else (-1.0) ** np.arange(n_terms)
+    return m, off
+
+
+def _general_candidates(b, rhs, ends, hats, pins, mode, max_terms):
+    """_candidates of one end condition, one least-squares solve per number of terms."""
+    n = len(b)
+    out = []
+    for terms in range(max_terms + sum(mode) + 1):
+        cols = ends + list(range(2, 2 + terms))
+        if not any(mode):
+            if len(cols) >= n:
+                break
+            sol = np.linalg.lstsq(b[:, cols], rhs, rcond=None)[0] if cols else np.zeros((0, rhs.shape[1]))
+            df = len(cols)
+        else:
+            sol, df = _constrained_solve(b, rhs, cols, terms, mode, hats, pins)
+            if sol is None:
+                continue
+            if df >= n:
+                break
+        fit = b[:, cols] @ sol if cols else 0.0
+        out.append((None, cols, sol, mode, terms, np.sum((rhs - fit) ** 2, axis=0), df))
     return out
 
 
@@ -251,7 +338,8 @@ def _equality_lstsq(a, y, c, h):
     _, sv, vt = np.linalg.svd(c)
     rank = int(np.sum(sv > 1e-10 * max(1.0, sv.max(initial=0.0))))
     x0 = np.linalg.lstsq(c, h, rcond=None)[0]
-    if not np.allclose(c @ x0, h, atol=1e-9 * max(1.0, float(np.abs(h).max(initial=0.0)))):
+    atol = 1e-9 * max(1.0, float(np.abs(h).max(initial=0.0)))
+    if not np.all(np.abs(c @ x0 - h) <= atol + 1e-5 * np.abs(h)):  # np.allclose's test, less overhead
         return None, 0
     null = vt[rank:].T
     df = a.shape[1] - rank
@@ -263,9 +351,19 @@ def _equality_lstsq(a, y, c, h):
 
 def _basis(tt, t0, span, terms):
     """(M, 2 + terms): the two end-point hats, then the bubbles s (1 - s) P_j(2 s - 1)."""
-    s = np.clip((np.asarray(tt, dtype=float) - t0) / span, 0.0, 1.0)
-    bubbles = np.polynomial.legendre.legvander(2 * s - 1, max(terms - 1, 0))[:, :terms]
-    return np.column_stack([1.0 - s, s, (s * (1 - s))[:, None] * bubbles])
+    s = np.minimum(np.maximum((np.asarray(tt, dtype=float) - t0) / span, 0.0), 1.0)
+    out = np.empty((2 + terms, len(s)))  # filled by rows, returned transposed
+    np.subtract(1.0, s, out=out[0])
+    out[1] = s
+    if terms:
+        # Bonnet's recurrence, in legvander's order of operations (same values, less overhead)
+        x, bubble = 2 * s - 1, s * (1 - s)
+        prev, cur = 1.0, x  # P_0, P_1
+        out[2] = bubble
+        for j in range(1, terms):
+            np.multiply(bubble, cur, out=out[2 + j])
+            prev, cur = cur, (cur * x * (2 * j + 1) - prev * j) / (j + 1)
+    return out.T
 
 
 def fit_chain(pieces, fixed=None, rest=None):
@@ -289,16 +387,18 @@ def fit_chain(pieces, fixed=None, rest=None):
         out[k] = np.asarray(v, dtype=float).reshape(d)
     free = [k for k in range(m) if k not in fixed]
     col = {k: c for c, k in enumerate(free)}
+    # each piece's basis once, for its most terms: fewer terms are its leading columns
+    bases = [_basis(np.asarray(t, dtype=float), t0, max(t1 - t0, 1e-12), max(int(n) for n in terms))
+             for t, _, t0, t1, terms in pieces]
     for j in range(d):
         n_cols = len(free) + sum(int(p[4][j]) for p in pieces)
         rows, rhs = [], []
         start = len(free)
-        for k, (t, u, t0, t1, terms) in enumerate(pieces):
-            t = np.asarray(t, dtype=float)
+        for k, (t, u, _, _, terms) in enumerate(pieces):
             if not len(t):
                 start += int(terms[j])
                 continue
-            b = _basis(t, t0, max(t1 - t0, 1e-12), int(terms[j]))
+            b = bases[k][:, : 2 + int(terms[j])]
             a = np.zeros((len(t), n_cols))
             y = np.asarray(u, dtype=float)[:, j].copy()
             for e, kk in ((0, k), (1, k + 1)):
