@@ -484,7 +484,8 @@ def _fit_segments(table, features, segments, t, poses, outlier, noise=None):
     curves, denses, obs, paths = [], [], [], []
     for s in segments:
         on_curve, dense = _segment_curve(s, t, poses, outlier, noise)
-        path_q = on_curve(dense)
+        raw = on_curve.bare(dense)  # dense holds the observation times: evaluated once
+        path_q = on_curve(dense, raw)
         if s.start is not None:
             path_q[0] = s.start
         else:
@@ -495,7 +496,8 @@ def _fit_segments(table, features, segments, t, poses, outlier, noise=None):
             s.end = path_q[-1].copy()
         curves.append(on_curve)
         denses.append(dense)
-        obs.append(unwrap_like(on_curve.bare(t[s.first : s.last + 1]), poses[s.first : s.last + 1]))
+        at_obs = raw[np.searchsorted(dense, t[s.first : s.last + 1])]
+        obs.append(unwrap_like(at_obs, poses[s.first : s.last + 1]))
         paths.append(path_q)
     states = [s.state for s in segments]
     pushed, obs_depth = push_out_many(table, features, states + states, obs + paths)
@@ -523,9 +525,10 @@ def _segment_curve(s, t, poses, outlier, noise):
     dense = np.unique(np.concatenate([times, 0.5 * (times[:-1] + times[1:])]))
     curve = fit_on_feature(s.feature, t[idx], poses[idx], s.t_start, s.t_end, s.start, s.end, noise=noise)
 
-    def on_curve(tt):
+    def on_curve(tt, raw=None):
+        raw = curve(tt)[0] if raw is None else raw  # raw: curve(tt) when already evaluated
         ref = np.interp(tt, t[idx], poses[idx, 2])
-        return unwrap_like(curve(tt)[0], np.stack([ref, ref, ref], axis=1))
+        return unwrap_like(raw, np.stack([ref, ref, ref], axis=1))
 
     on_curve.bare = lambda tt: curve(tt)[0]
     return on_curve, dense

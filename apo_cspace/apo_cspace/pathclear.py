@@ -59,7 +59,7 @@ def interval_depth(table, q, step=CLEAR_STEP):
     length = np.sqrt(d[:, 0] ** 2 + d[:, 1] ** 2 + (table.m_radius * d[:, 2]) ** 2)
     n = np.maximum(1, np.ceil(length / step).astype(int))
     owner = np.repeat(np.arange(len(d)), n + 1)
-    frac = np.concatenate([np.arange(k + 1) / k for k in n])
+    frac = (np.arange(len(owner)) - np.repeat(np.cumsum(n + 1) - (n + 1), n + 1)) / n[owner]
     depth = penetration_depth(table, q[near][owner] + frac[:, None] * d[owner])
     np.maximum.at(out, near[owner], depth)
     return out
