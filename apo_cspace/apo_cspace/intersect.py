@@ -56,6 +56,7 @@ def transition_point(
     max_cycles=AP_MAX_CYCLES,
     fit="kink",
     window=FIT_WINDOW,
+    report=True,
 ):
     """The configuration (3,) where a segment on ``feat_a`` ends and the next on ``feat_b`` starts.
 
@@ -71,13 +72,15 @@ def transition_point(
         feature's point nearest to the mean of the given configurations: for estimates of the
         transition itself rather than observations).
     window : observations per side used for the fit (the nearest ones); None uses all given.
+    report : also give each feature's residual and validity margin at the result in ``info``
+        (a check for callers and tests; the model, which checks its path anyway, skips it).
 
     Returns
     -------
     q : (3,) ndarray, and info : dict with ``method`` ("closed-form", "alternating", "numeric"),
     ``union`` (the reduced union contact set), ``feature`` (its kind or None), ``cycles``,
     ``residual_a`` / ``residual_b`` (max |g| on each feature, m), ``validity_a`` / ``validity_b``
-    (margins, m) and, for the numeric method, ``gap`` (distance between the features, m).
+    (margins, m; with ``report``) and, for the numeric method, ``gap`` (distance between the features, m).
     """
     obs_a, obs_b = np.asarray(obs_a, dtype=float).reshape(-1, 3), np.asarray(obs_b, dtype=float).reshape(-1, 3)
     if not len(obs_a) and not len(obs_b):
@@ -108,7 +111,7 @@ def transition_point(
             q, gap = closest_points(feat_a, feat_b, ap.q)
             info.update(method="numeric", gap=gap)
     q = np.asarray(q, dtype=float).reshape(3)
-    for name, feat in (("a", feat_a), ("b", feat_b)):
+    for name, feat in (("a", feat_a), ("b", feat_b)) if report else ():
         r = feat.residual(q)
         info[f"residual_{name}"] = float(np.max(np.abs(r))) if r.size else 0.0
         info[f"validity_{name}"] = float(feat.validity(q[None, :])[0])

@@ -403,7 +403,7 @@ def _place_transitions(table, features, segments, t, poses, outlier):
         tau, qa, qb = meet[k]
         q0 = unwrap_like(ends[k + 1], poses[a.last])
         q, info = transition_point(table, a.feature, b.feature, q0[None], q0[None],
-                                   t_a=[tau], t_b=[tau], fit="nearest", cache=features)
+                                   t_a=[tau], t_b=[tau], fit="nearest", cache=features, report=False)
         q = unwrap_like(np.asarray(q, dtype=float).reshape(3), poses[a.last])
         mid = 0.5 * (qa + qb)
         if float(config_distance(q[None], mid[None], table.m_radius)[0]) > TRANSITION_REACH:
