@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from apo_cspace.features.base import Feature, as_poses, trig, unwrap_to
+from apo_cspace.features.base import Feature, as_poses, trig, trig_rows, unwrap_to
 from apo_cspace.features.roots import dyadic_bisect
 
 RANGE_GRID = 2881  # theta samples on [-pi, pi] when searching a theta-edge's valid intervals (0.125 deg)
@@ -16,17 +16,20 @@ DET_FLOOR = 1e-12
 def eval_rows(rows_n, rows_k, theta, tr=None):
     """Row normals (N, R, 2) and offsets (N, R) at theta (N,); ``tr`` = trig(theta) if known."""
     tr = trig(theta) if tr is None else tr
-    return np.einsum("nj,rjk->nrk", tr, rows_n), tr @ rows_k.T
+    return trig_rows(tr, rows_n), tr @ rows_k.T
 
 
 def solve_pair(rows_n, rows_k, theta, tr=None):
     """Translations T (N, 2) solving two rows n_i(theta).T = d_i(theta) by Cramer's rule, and det D (N,)."""
     n, d = eval_rows(rows_n, rows_k, theta, tr)
-    det = n[:, 0, 0] * n[:, 1, 1] - n[:, 0, 1] * n[:, 1, 0]
-    safe = np.where(np.abs(det) < DET_FLOOR, np.where(det < 0, -DET_FLOOR, DET_FLOOR), det)
-    tx = (d[:, 0] * n[:, 1, 1] - d[:, 1] * n[:, 0, 1]) / safe
-    ty = (n[:, 0, 0] * d[:, 1] - n[:, 1, 0] * d[:, 0]) / safe
-    return np.stack([tx, ty], axis=1), det
+    n00, n01, n10, n11 = n[:, 0, 0], n[:, 0, 1], n[:, 1, 0], n[:, 1, 1]
+    det = n00 * n11 - n01 * n10
+    small = np.abs(det) < DET_FLOOR
+    safe = np.where(small, np.where(det < 0, -DET_FLOOR, DET_FLOOR), det) if small.any() else det
+    t = np.empty((len(det), 2))
+    t[:, 0] = (d[:, 0] * n11 - d[:, 1] * n01) / safe
+    t[:, 1] = (n00 * d[:, 1] - n10 * d[:, 0]) / safe
+    return t, det
 
 
 class ThetaEdge(Feature):

@@ -184,19 +184,25 @@ def _along_edge(table, contacts, geoms, rows_n, rows_k, owner, base, grid):
         tr = trig(theta)  # one trig for both row sets
         t, _ = solve_pair(bn, bk, theta, tr)
         n, d = eval_rows(on, ok, theta, tr)
-        return np.einsum("nrk,nk->nr", n, t) - d, t
+        return n[:, :, 0] * t[:, None, 0] + n[:, :, 1] * t[:, None, 1] - d, t  # einsum's sums, bitwise
 
-    hg, tg = h(grid)
-    live = np.max(np.abs(hg), axis=0) > CONSISTENT_TOL
-    if not np.any(live):  # every extra row is implied by the pair: still an edge
-        return ThetaEdge(table, contacts, geoms, bn, bk, _edge_kind(geoms, owner, base))
     # A vertex must lie where every contact applies (_best rejects the others), so roots are
     # only searched there: fewer brackets, and no double-root search far from any solution.
-    applies = _applicable(geoms, grid, APPLY_PAD * (grid[1] - grid[0]))
-    if not np.any(applies):
-        raise InfeasibleContactSet(f"{_name(contacts)}: overdetermined or outside the validity range "
-                                   "(the contacts never apply at one theta)")
-    grid, hg, tg = grid[applies], hg[applies], tg[applies]
+    applies = np.flatnonzero(_applicable(geoms, grid, APPLY_PAD * (grid[1] - grid[0])))
+    live = None
+    if len(applies) >= 2:  # (a single theta would take another matmul path: other rounding)
+        hg, tg = h(grid[applies])  # the values h(grid) has there, bit for bit
+        live = np.max(np.abs(hg), axis=0) > CONSISTENT_TOL
+    if live is None or not live[0]:  # is every extra row implied? Only the whole grid tells
+        hg, tg = h(grid)
+        live = np.max(np.abs(hg), axis=0) > CONSISTENT_TOL
+        if not np.any(live):  # every extra row is implied by the pair: still an edge
+            return ThetaEdge(table, contacts, geoms, bn, bk, _edge_kind(geoms, owner, base))
+        if not len(applies):
+            raise InfeasibleContactSet(f"{_name(contacts)}: overdetermined or outside the validity range "
+                                       "(the contacts never apply at one theta)")
+        hg, tg = hg[applies], tg[applies]
+    grid = grid[applies]
     r = int(np.flatnonzero(live)[0])
 
     def f(th):
