@@ -4,7 +4,6 @@ import numpy as np
 
 from apo_cspace.constraints import stack_constraints
 
-
 EINSUM_MAX = 32  # trig_rows: einsum up to this many thetas, the written-out sums beyond
 
 

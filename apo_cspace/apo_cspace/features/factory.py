@@ -26,6 +26,9 @@ VALID_SLACK = 1e-9  # m: a solution this far outside its validity range still co
 ANGLE_TOL = 1e-9  # rad: two ee contacts agree on theta
 GRID = 721  # theta samples on [-pi, pi] for bracketing roots (0.5 degree)
 APPLY_PAD = 2  # grid steps kept around the contacts' common applicability range
+ARC_SLACK = 1e-9  # rad: rounding allowance on the applicability intervals when ruling vertices out
+NARROW = 1e-6  # rad: common applicability intervals up to this wide are checked by one bound
+NUMERIC_TOL = 1e-9  # m: the residual below which project_numeric counts a pose as converged
 # Row normals and offsets are trig polynomials of degree <= 2 in theta, so "zero at every
 # theta" is decided exactly on a few distinct samples.
 PROBE = np.linspace(-np.pi, np.pi, 10)[:-1] + 0.1234
@@ -214,7 +217,7 @@ def _along_edge(table, contacts, geoms, rows_n, rows_k, owner, base, grid):
         res, t = h(roots)
         ok = np.max(np.abs(res), axis=1) < CONSISTENT_TOL
         cand = [np.array([t[k, 0], t[k, 1], roots[k]]) for k in np.flatnonzero(ok)]
-    if not cand:
+    if not cand and not _rules_out_vertices(geoms, table.m_radius, bn, bk, rows_n[others[r]], rows_k[others[r]]):
         cand = _numeric_candidates(table, contacts, grid, hg, tg)
     if not cand:
         raise InfeasibleContactSet(f"{_name(contacts)}: overdetermined or outside the validity range, no "
@@ -231,6 +234,70 @@ def _applicable(geoms, theta, pad):
         if g.centre is not None:
             ok &= np.abs(wrap(theta - g.centre)) <= g.half + pad
     return ok
+
+
+def _common_arcs(geoms, slack):
+    """The intersection of the contacts' applicability intervals, each widened by slack (rad).
+
+    Returns its pieces [(lo, hi), ...] (hi - lo < 2 pi, an empty list when the intervals never
+    meet), or None when it is the whole circle. Each piece starts where one interval does.
+    """
+    arcs = [(g.centre - g.half - slack, 2 * (g.half + slack)) for g in geoms
+            if g.centre is not None and g.half + slack < np.pi]  # fmt: skip
+    if not arcs:
+        return None
+    pieces = []
+    for start, _ in arcs:
+        left = []  # how far each interval reaches beyond start, if it holds start
+        for lo, length in arcs:
+            offset = (start - lo) % (2 * np.pi)
+            if offset > length:
+                break
+            left.append(length - offset)
+        else:
+            pieces.append((start, start + min(left)))
+    return pieces
+
+
+def _rules_out_vertices(geoms, rho, bn, bk, nr, kr):
+    """True when no pose satisfying every row to NUMERIC_TOL lies where every contact applies.
+
+    Then the numeric fallback could only find vertices that _best rejects. Decided where the
+    contacts' common applicability interval is empty or narrow (a touching pair of intervals,
+    e.g. two contacts that hold on opposite sides of one ee configuration): the extra row
+    (nr, kr) along the base pair's edge (bn, bk) is bounded away from zero there by its value
+    at the piece's middle and a Lipschitz bound from the coefficients (cspace-math.md 1.4:
+    every normal and offset is a + b cos + c sin). Wider intervals are left to the fallback.
+    """
+    pieces = _common_arcs(geoms, VALID_SLACK / rho + ARC_SLACK)
+    if pieces is None or any(hi - lo > NARROW for lo, hi in pieces):
+        return False
+    n_coef = np.concatenate([bn, nr[None]]).transpose(0, 2, 1).reshape(-1, 3)  # (a, b, c) per component
+    k_coef = np.concatenate([bk, kr[None]])
+    m_n, d_n = _trig_bounds(n_coef)
+    m_d, d_d = _trig_bounds(k_coef)
+    for lo, hi in pieces:
+        mid, w = np.array([0.5 * (lo + hi)]), 0.5 * (hi - lo)
+        t, det = solve_pair(bn, bk, mid)
+        det_min = abs(det[0]) - 4 * m_n * d_n * w  # |(n00 n11 - n01 n10)'| <= 4 m_n d_n
+        if det_min <= 0:
+            return False
+        t_max = 2 * np.sqrt(2) * m_n * m_d / det_min  # |adj(N) d| / |det|
+        inv = 2 * m_n / det_min  # |N^-1|
+        # |h'| with h = n_r . T - d_r and T' = N^-1 (d' - N' T)
+        lip = np.sqrt(2) * d_n * t_max + np.sqrt(2) * m_n * inv * (np.sqrt(2) * d_d + 2 * d_n * t_max) + d_d
+        tol = NUMERIC_TOL * (1 + 2 * m_n * inv)  # |h| at a pose whose rows are all within NUMERIC_TOL
+        tr = trig(mid)
+        h_mid = abs(float((tr @ nr)[0] @ t[0] - (tr @ kr)[0]))
+        if h_mid - lip * w <= 2 * tol:
+            return False
+    return True
+
+
+def _trig_bounds(coef):
+    """Bounds on |f| and |f'| over theta for the rows f = a + b cos + c sin of coef (R, 3)."""
+    amp = np.hypot(coef[:, 1], coef[:, 2])
+    return float(np.max(np.abs(coef[:, 0]) + amp)), float(np.max(amp))
 
 
 def _numeric_candidates(table, contacts, grid, hg, tg):
