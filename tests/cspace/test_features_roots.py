@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from apo_cspace.features.roots import _sign_change_left, bracketed_roots, dyadic_bisect, tangent_roots
+from apo_cspace.features.roots import WALK_MAX, _sign_change_left, bracketed_roots, dyadic_bisect, tangent_roots
 
 GRID = np.linspace(-np.pi, np.pi, 721)
 
@@ -50,5 +50,19 @@ def test_dyadic_bisect_replays_stepwise_bisection_exactly(steps):
     b = np.array([-2.0, 1.0, 0.21, 3.0])
     want = _stepwise(g, a, b, g(a), g(b), _sign_change_left, steps)
     got = dyadic_bisect(g, a, b, g(a), g(b), _sign_change_left, steps)
+    for w, x in zip(want, got, strict=True):
+        np.testing.assert_array_equal(x, w)
+
+
+@pytest.mark.parametrize("n", [1, WALK_MAX, WALK_MAX + 1, 40])
+def test_dyadic_bisect_replays_stepwise_on_few_and_many_brackets(n):
+    """Few brackets walk their trees in Python, more descend with numpy: both replay the steps."""
+    def g(x):
+        return np.sin(37.0 * x) * np.cos(5.0 * x) + 0.1
+
+    a = np.linspace(-3.0, 2.0, n)
+    b = a + np.linspace(0.01, 1.0, n)
+    want = _stepwise(g, a, b, g(a), g(b), _sign_change_left, 20)
+    got = dyadic_bisect(g, a, b, g(a), g(b), _sign_change_left, 20)
     for w, x in zip(want, got, strict=True):
         np.testing.assert_array_equal(x, w)

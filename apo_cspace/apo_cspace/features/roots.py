@@ -7,6 +7,7 @@ SECANT_STEPS = 3
 DERIVATIVE_STEP = 1e-6  # rad, central differences for f' at double roots
 LEVEL = 5  # at most this many bisection steps replayed per batched evaluation
 BATCH_POINTS = 256  # midpoints per evaluation: fewer, deeper levels when there are few brackets
+WALK_MAX = 8  # brackets up to this many descend their trees in plain Python
 
 
 def dyadic_bisect(g, a, b, ga, gb, go_left, steps):
@@ -44,15 +45,39 @@ def dyadic_bisect(g, a, b, ga, gb, go_left, steps):
         # go_left of every node of the tree at once, then descend by node index alone
         t_lo, t_mid, t_hi = _tree(level)
         left = go_left(vals[:, t_mid], vals[:, t_lo], vals[:, t_hi])
-        node = np.zeros(len(a), dtype=int)
-        for _ in range(level - 1):
-            node = 2 * node + np.where(left[rows, node], 1, 2)
-        keep = left[rows, node]
-        lo = np.where(keep, t_lo[node], t_mid[node])
-        hi = np.where(keep, t_mid[node], t_hi[node])
+        lo, hi = _walk(left.tolist(), level) if len(a) <= WALK_MAX else _descend(left, level)
         a, b, ga, gb = pts[rows, lo], pts[rows, hi], vals[rows, lo], vals[rows, hi]
         steps -= level
     return a, b, ga, gb
+
+
+def _descend(left, level):
+    """Slots (lo, hi) of the bracket each row keeps after ``level`` steps, from go_left at every
+    node of its tree (left (R, 2^level - 1), heap order)."""
+    t_lo, t_mid, t_hi = _tree(level)
+    rows = np.arange(len(left))
+    node = np.zeros(len(left), dtype=int)
+    for _ in range(level - 1):
+        node = 2 * node + np.where(left[rows, node], 1, 2)
+    keep = left[rows, node]
+    return np.where(keep, t_lo[node], t_mid[node]), np.where(keep, t_mid[node], t_hi[node])
+
+
+def _walk(left, level):
+    """_descend in plain Python on left as lists: on a few brackets the walk costs less than
+    numpy's per-call overhead at every level."""
+    los, his = [], []
+    for row in left:
+        lo, hi, node = 0, 1 << level, 0
+        for _ in range(level):
+            mid = (lo + hi) >> 1
+            if row[node]:
+                hi, node = mid, 2 * node + 1
+            else:
+                lo, node = mid, 2 * node + 2
+        los.append(lo)
+        his.append(hi)
+    return los, his
 
 
 _TREES = {}
