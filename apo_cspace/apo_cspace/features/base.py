@@ -96,15 +96,15 @@ class Feature:
     def p_values(self, t, theta):
         """Perimeter parameters (N, P) of the ranged contacts at translations t (N, 2) and theta (N,)."""
         tr = trig(theta)
-        e = np.einsum("nj,pjk->npk", tr, self._pe)  # often one theta: einsum is cheap there
-        return np.einsum("npk,nk->np", e, t) + tr @ self._pf.T
+        return dot_rows(trig_rows(tr, self._pe), t) + tr @ self._pf.T
 
     def _p_margin(self, t, theta):
         if not len(self._pl):
             return np.full(len(t), np.inf)
         p = self.p_values(t, theta)
-        m = np.min(np.minimum(p, self._pl[None, :] - p), axis=1)
-        return np.where(np.isnan(m), -np.inf, m)
+        m = np.minimum(p, self._pl[None, :] - p).min(axis=1)
+        m[np.isnan(m)] = -np.inf
+        return m
 
     def angle_margin(self, theta):
         """rho times the smallest angular distance (N,) of theta inside the applicability intervals."""
@@ -112,7 +112,7 @@ class Feature:
         if not len(self._centre):
             return np.full(len(theta), np.inf)
         off = np.abs(wrap(theta[:, None] - self._centre[None, :]))
-        return self.rho * np.min(self._half[None, :] - off, axis=1)
+        return self.rho * (self._half[None, :] - off).min(axis=1)
 
     def __repr__(self):
         names = ", ".join(str(c) for c in sorted(self.contacts)) or "free"
@@ -141,8 +141,8 @@ def trig(theta):
     theta = np.asarray(theta, dtype=float).reshape(-1)
     out = np.empty((len(theta), 3))  # filled column by column: np.stack costs more than the trig on a few thetas
     out[:, 0] = 1.0
-    out[:, 1] = np.cos(theta)
-    out[:, 2] = np.sin(theta)
+    np.cos(theta, out=out[:, 1])
+    np.sin(theta, out=out[:, 2])
     return out
 
 
@@ -158,3 +158,11 @@ def trig_rows(tr, coef):
     k = coef.transpose(1, 0, 2).reshape(3, -1, 1)  # (3, R * 2, 1): one row per output component
     out = k[0] + tr[None, :, 1] * k[1] + tr[None, :, 2] * k[2]  # (R * 2, N)
     return out.T.reshape(len(tr), len(coef), 2)
+
+
+def dot_rows(e, t):
+    """sum_k e[:, :, k] t[:, k] (N, R) for vectors e (N, R, 2) and t (N, 2): np.einsum("nrk,nk->nr")'s
+    values (checked bitwise), einsum itself on a few rows, the written-out sums on many."""
+    if len(e) <= EINSUM_MAX:
+        return np.einsum("nrk,nk->nr", e, t)
+    return e[:, :, 0] * t[:, None, 0] + e[:, :, 1] * t[:, None, 1]

@@ -10,7 +10,7 @@ from itertools import combinations
 
 import numpy as np
 
-from apo_cspace.features.base import InfeasibleContactSet, trig, wrap
+from apo_cspace.features.base import InfeasibleContactSet, dot_rows, trig, wrap
 from apo_cspace.features.edges import FixedThetaLine, ThetaEdge, eval_rows, solve_pair
 from apo_cspace.features.facets import Facet
 from apo_cspace.features.free import FreeSpace
@@ -58,12 +58,12 @@ def feature_for(table, contacts, geometry=None):
                     f"{_name(contacts)}: {fixed[0].contact} needs theta = {theta:.6f} but {g.contact} needs {g.theta_fixed:.6f}"
                 )
         return _best(contacts, [_at_fixed_theta(table, contacts, geoms, rows_n, rows_k, theta, "edge-class0")])
-    rows_n, rows_k, owner, n_grid = _drop_duplicate_rows(rows_n, rows_k, owner, PROBE)
+    rows_n, rows_k, owner, dets = _drop_duplicate_rows(rows_n, rows_k, owner, PROBE)
     if len(rows_k) == 1:
         return Facet(table, contacts, geoms[owner[0]], geoms)
     pairs = list(combinations(range(len(rows_k)), 2))
-    det_abs = {pr: _det_abs(n_grid, *pr) for pr in pairs}
-    parallel = [pr for pr in pairs if det_abs[pr].max() < PARALLEL_EPS]
+    det_max, det_min = dets.max(axis=0), dets.min(axis=0)
+    parallel = [pr for pr in pairs if det_max[pr] < PARALLEL_EPS]
     if parallel:
         i, j = parallel[0]
         found = []
@@ -75,34 +75,37 @@ def feature_for(table, contacts, geometry=None):
         if not found:
             raise last
         return _best(contacts, found)
-    base = max(pairs, key=lambda pr: det_abs[pr].min())
+    base = max(pairs, key=lambda pr: det_min[pr])
     if len(rows_k) == 2:
         return ThetaEdge(table, contacts, geoms, rows_n, rows_k, _edge_kind(geoms, owner, base))
     return _along_edge(table, contacts, geoms, rows_n, rows_k, owner, base, np.linspace(-np.pi, np.pi, GRID))
 
 
-def _det_abs(n, i, j):
-    return np.abs(n[:, i, 0] * n[:, j, 1] - n[:, i, 1] * n[:, j, 0])
+def _pair_dets(n):
+    """|n_i x n_j| (N, R, R) for every pair of row normals n (N, R, 2)."""
+    return np.abs(n[:, :, None, 0] * n[:, None, :, 1] - n[:, :, None, 1] * n[:, None, :, 0])
 
 
 def _drop_duplicate_rows(rows_n, rows_k, owner, grid):
     """Remove rows that repeat another row's constraint at every theta (an implied contact).
 
-    Returns the kept rows_n, rows_k, owner and their normals on the grid (N, R, 2).
+    Returns the kept rows_n, rows_k, owner and |n_i x n_j| of the kept rows on the grid (N, R, R).
     """
     n_grid, d_grid = eval_rows(rows_n, rows_k, grid)
+    dets = _pair_dets(n_grid)
+    parallel = dets.max(axis=0) < PARALLEL_EPS
     keep = []
     for r in range(len(rows_k)):
         dup = False
         for k in keep:
-            if _det_abs(n_grid, k, r).max() < PARALLEL_EPS:
+            if parallel[k, r]:
                 sign = np.sign(np.sum(n_grid[:, k] * n_grid[:, r], axis=1))
                 dup = np.max(np.abs(d_grid[:, r] - sign * d_grid[:, k])) < CONSISTENT_TOL
             if dup:
                 break
         if not dup:
             keep.append(r)
-    return rows_n[keep], rows_k[keep], [owner[r] for r in keep], n_grid[:, keep]
+    return rows_n[keep], rows_k[keep], [owner[r] for r in keep], dets[:, keep][:, :, keep]
 
 
 def _name(contacts):
@@ -141,11 +144,10 @@ def _at_fixed_theta(table, contacts, geoms, rows_n, rows_k, theta, line_kind):
     n, d = eval_rows(rows_n, rows_k, np.array([theta]))
     n, d = n[0], d[0]
     u, s, vt = np.linalg.svd(n, full_matrices=False)
-    inv = np.zeros_like(s)  # the pseudo-inverse from this one SVD, as np.linalg.pinv forms it
-    large = s > RANK_EPS * s[0]  # singular values come sorted, largest first
-    inv[large] = 1.0 / s[large]
+    # the pseudo-inverse from this one SVD, as np.linalg.pinv forms it (s sorted, largest first)
+    inv = np.divide(1.0, s, out=np.zeros_like(s), where=s > RANK_EPS * s[0])
     t = (vt.T @ (inv[:, None] * u.T)) @ d
-    res = float(np.max(np.abs(n @ t - d)))
+    res = float(np.abs(n @ t - d).max())
     if res > CONSISTENT_TOL:
         raise InfeasibleContactSet(f"{_name(contacts)}: contradictory at theta = {theta:.6f} (residual {res:.3g} m)")
     if len(s) > 1 and s[1] > RANK_EPS:
@@ -187,7 +189,7 @@ def _along_edge(table, contacts, geoms, rows_n, rows_k, owner, base, grid):
         tr = trig(theta)  # one trig for both row sets
         t, _ = solve_pair(bn, bk, theta, tr)
         n, d = eval_rows(on, ok, theta, tr)
-        return n[:, :, 0] * t[:, None, 0] + n[:, :, 1] * t[:, None, 1] - d, t  # einsum's sums, bitwise
+        return dot_rows(n, t) - d, t
 
     # A vertex must lie where every contact applies (_best rejects the others), so roots are
     # only searched there: fewer brackets, and no double-root search far from any solution.
