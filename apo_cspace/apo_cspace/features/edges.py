@@ -21,7 +21,12 @@ def eval_rows(rows_n, rows_k, theta, tr=None):
 
 def solve_pair(rows_n, rows_k, theta, tr=None):
     """Translations T (N, 2) solving two rows n_i(theta).T = d_i(theta) by Cramer's rule, and det D (N,)."""
-    n, d = eval_rows(rows_n, rows_k, theta, tr)
+    return cramer(*eval_rows(rows_n, rows_k, theta, tr))
+
+
+def cramer(n, d):
+    """solve_pair on rows already evaluated: normals n (N, 2, 2) (or more rows, the first two
+    used) and offsets d (N, 2)."""
     n00, n01, n10, n11 = n[:, 0, 0], n[:, 0, 1], n[:, 1, 0], n[:, 1, 1]
     det = n00 * n11 - n01 * n10
     small = np.abs(det) < DET_FLOOR

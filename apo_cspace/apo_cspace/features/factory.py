@@ -10,8 +10,8 @@ from itertools import combinations
 
 import numpy as np
 
-from apo_cspace.features.base import InfeasibleContactSet, dot_rows, trig, wrap
-from apo_cspace.features.edges import FixedThetaLine, ThetaEdge, eval_rows, solve_pair
+from apo_cspace.features.base import InfeasibleContactSet, dot_rows, trig, trig_rows, wrap
+from apo_cspace.features.edges import FixedThetaLine, ThetaEdge, cramer, eval_rows, solve_pair
 from apo_cspace.features.facets import Facet
 from apo_cspace.features.free import FreeSpace
 from apo_cspace.features.geometry import contact_geometry
@@ -183,13 +183,14 @@ def _along_edge(table, contacts, geoms, rows_n, rows_k, owner, base, grid):
     """Three or more rows without parallel pairs: solve the others along the base pair's edge."""
     bn, bk = rows_n[list(base)], rows_k[list(base)]
     others = [r for r in range(len(rows_k)) if r not in base]
-    on, ok = rows_n[others], rows_k[others]
+    ok = rows_k[others]
+    all_n = rows_n[list(base) + others]  # the pair's normals first
 
     def h(theta):
-        tr = trig(theta)  # one trig for both row sets
-        t, _ = solve_pair(bn, bk, theta, tr)
-        n, d = eval_rows(on, ok, theta, tr)
-        return dot_rows(n, t) - d, t
+        tr = trig(theta)
+        n = trig_rows(tr, all_n)  # one pass for every row's normal; the offsets stay two products
+        t, _ = cramer(n, tr @ bk.T)  # (the rounding of a product's column depends on its width)
+        return dot_rows(n[:, 2:], t) - tr @ ok.T, t
 
     # A vertex must lie where every contact applies (_best rejects the others), so roots are
     # only searched there: fewer brackets, and no double-root search far from any solution.
