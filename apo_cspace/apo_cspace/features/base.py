@@ -93,6 +93,38 @@ class Feature:
         q = as_poses(q)
         return np.minimum(self._p_margin(q[:, :2], q[:, 2]), self.angle_margin(q[:, 2]))
 
+    def margin_at(self, q):
+        """margin_on of one configuration q (3,), as a float.
+
+        The same arithmetic on Python floats, in the order numpy's sums take (so the same
+        value, checked bitwise): on one pose numpy's per-call cost was most of margin_on.
+        """
+        x, y, theta = (float(v) for v in q)
+        return min(self._p_margin_at(x, y, theta), self.angle_margin_at(theta))
+
+    def _p_margin_at(self, x, y, theta):
+        if not len(self._pl):
+            return np.inf
+        tr = trig(theta)
+        c, s = float(tr[0, 1]), float(tr[0, 2])
+        out = np.inf
+        # tr @ pf.T stays numpy's product: its rounding is not a plain sum's
+        for (e0, e1, e2), f, length in zip(self._pe.tolist(), (tr @ self._pf.T)[0].tolist(), self._pl.tolist(), strict=True):
+            p = (e0[0] + c * e1[0] + s * e2[0]) * x + (e0[1] + c * e1[1] + s * e2[1]) * y + f
+            m = p if p < length - p else length - p
+            if m != m:  # NaN (np.minimum and .min propagate it; _p_margin maps it to -inf)
+                return -np.inf
+            out = min(out, m)
+        return out
+
+    def angle_margin_at(self, theta):
+        """angle_margin of one theta, as a float (the same value)."""
+        if not len(self._centre):
+            return np.inf
+        theta = float(theta)
+        off = [abs((theta - c + np.pi) % (2 * np.pi) - np.pi) for c in self._centre.tolist()]
+        return self.rho * min(h - o for h, o in zip(self._half.tolist(), off, strict=True))
+
     def p_values(self, t, theta):
         """Perimeter parameters (N, P) of the ranged contacts at translations t (N, 2) and theta (N,)."""
         tr = trig(theta)

@@ -32,6 +32,8 @@ NUMERIC_TOL = 1e-9  # m: the residual below which project_numeric counts a pose 
 # Row normals and offsets are trig polynomials of degree <= 2 in theta, so "zero at every
 # theta" is decided exactly on a few distinct samples.
 PROBE = np.linspace(-np.pi, np.pi, 10)[:-1] + 0.1234
+_THETA_GRID = np.linspace(-np.pi, np.pi, GRID)
+_THETA_GRID.flags.writeable = False
 _EDGE_KINDS = {("ve", "ve"): "edge-class1", ("ev", "ev"): "edge-class2", ("ev", "ve"): "edge-class3"}
 
 
@@ -78,7 +80,7 @@ def feature_for(table, contacts, geometry=None):
     base = max(pairs, key=lambda pr: det_min[pr])
     if len(rows_k) == 2:
         return ThetaEdge(table, contacts, geoms, rows_n, rows_k, _edge_kind(geoms, owner, base))
-    return _along_edge(table, contacts, geoms, rows_n, rows_k, owner, base, np.linspace(-np.pi, np.pi, GRID))
+    return _along_edge(table, contacts, geoms, rows_n, rows_k, owner, base, _THETA_GRID)
 
 
 def _pair_dets(n):
@@ -153,10 +155,10 @@ def _at_fixed_theta(table, contacts, geoms, rows_n, rows_k, theta, line_kind):
     if len(s) > 1 and s[1] > RANK_EPS:
         q = np.array([t[0], t[1], theta])
         feat = Vertex(table, contacts, geoms, q[None, :])
-        return feat, float(feat.margin_on(q)[0])
+        return feat, feat.margin_at(q)
     anchor = next(g for g in geoms if g.p_e is not None)
     feat = FixedThetaLine(table, contacts, geoms, theta, anchor, line_kind)
-    return feat, float(feat.angle_margin(theta)[0])
+    return feat, feat.angle_margin_at(theta)
 
 
 def _parallel_thetas(rows_n, rows_k, i, j, contacts):
