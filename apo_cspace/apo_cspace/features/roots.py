@@ -45,8 +45,8 @@ def dyadic_bisect(g, a, b, ga, gb, go_left, steps):
         # go_left of every node of the tree at once, then descend by node index alone
         t_lo, t_mid, t_hi = _tree(level)
         left = go_left(vals[:, t_mid], vals[:, t_lo], vals[:, t_hi])
-        lo, hi = _walk(left.tolist(), level) if len(a) <= WALK_MAX else _descend(left, level)
-        a, b, ga, gb = pts[rows, lo], pts[rows, hi], vals[rows, lo], vals[rows, hi]
+        ends = np.array(_walk(left.tolist(), level) if len(a) <= WALK_MAX else _descend(left, level))
+        (a, b), (ga, gb) = pts[rows, ends], vals[rows, ends]  # ends (2, R): the kept slots lo, hi
         steps -= level
     return a, b, ga, gb
 
