@@ -4,6 +4,8 @@ import numpy as np
 
 from apo_cspace.constraints import stack_constraints
 
+EINSUM_MAX = 32  # trig_rows: einsum up to this many thetas, the written-out sums beyond
+
 
 class InfeasibleContactSet(ValueError):
     """The contact set defines no c-space feature (contradictory, overdetermined or never applicable)."""
@@ -91,18 +93,50 @@ class Feature:
         q = as_poses(q)
         return np.minimum(self._p_margin(q[:, :2], q[:, 2]), self.angle_margin(q[:, 2]))
 
+    def margin_at(self, q):
+        """margin_on of one configuration q (3,), as a float.
+
+        The same arithmetic on Python floats, in the order numpy's sums take (so the same
+        value, checked bitwise): on one pose numpy's per-call cost was most of margin_on.
+        """
+        x, y, theta = (float(v) for v in q)
+        return min(self._p_margin_at(x, y, theta), self.angle_margin_at(theta))
+
+    def _p_margin_at(self, x, y, theta):
+        if not len(self._pl):
+            return np.inf
+        tr = trig(theta)
+        c, s = float(tr[0, 1]), float(tr[0, 2])
+        out = np.inf
+        # tr @ pf.T stays numpy's product: its rounding is not a plain sum's
+        for (e0, e1, e2), f, length in zip(self._pe.tolist(), (tr @ self._pf.T)[0].tolist(), self._pl.tolist(), strict=True):
+            p = (e0[0] + c * e1[0] + s * e2[0]) * x + (e0[1] + c * e1[1] + s * e2[1]) * y + f
+            m = p if p < length - p else length - p
+            if m != m:  # NaN (np.minimum and .min propagate it; _p_margin maps it to -inf)
+                return -np.inf
+            out = min(out, m)
+        return out
+
+    def angle_margin_at(self, theta):
+        """angle_margin of one theta, as a float (the same value)."""
+        if not len(self._centre):
+            return np.inf
+        theta = float(theta)
+        off = [abs((theta - c + np.pi) % (2 * np.pi) - np.pi) for c in self._centre.tolist()]
+        return self.rho * min(h - o for h, o in zip(self._half.tolist(), off, strict=True))
+
     def p_values(self, t, theta):
         """Perimeter parameters (N, P) of the ranged contacts at translations t (N, 2) and theta (N,)."""
         tr = trig(theta)
-        e = np.einsum("nj,pjk->npk", tr, self._pe)
-        return np.einsum("npk,nk->np", e, t) + tr @ self._pf.T
+        return dot_rows(trig_rows(tr, self._pe), t) + tr @ self._pf.T
 
     def _p_margin(self, t, theta):
         if not len(self._pl):
             return np.full(len(t), np.inf)
         p = self.p_values(t, theta)
-        m = np.min(np.minimum(p, self._pl[None, :] - p), axis=1)
-        return np.where(np.isnan(m), -np.inf, m)
+        m = np.minimum(p, self._pl[None, :] - p).min(axis=1)
+        m[np.isnan(m)] = -np.inf
+        return m
 
     def angle_margin(self, theta):
         """rho times the smallest angular distance (N,) of theta inside the applicability intervals."""
@@ -110,7 +144,7 @@ class Feature:
         if not len(self._centre):
             return np.full(len(theta), np.inf)
         off = np.abs(wrap(theta[:, None] - self._centre[None, :]))
-        return self.rho * np.min(self._half[None, :] - off, axis=1)
+        return self.rho * (self._half[None, :] - off).min(axis=1)
 
     def __repr__(self):
         names = ", ".join(str(c) for c in sorted(self.contacts)) or "free"
@@ -139,6 +173,28 @@ def trig(theta):
     theta = np.asarray(theta, dtype=float).reshape(-1)
     out = np.empty((len(theta), 3))  # filled column by column: np.stack costs more than the trig on a few thetas
     out[:, 0] = 1.0
-    out[:, 1] = np.cos(theta)
-    out[:, 2] = np.sin(theta)
+    np.cos(theta, out=out[:, 1])
+    np.sin(theta, out=out[:, 2])
     return out
+
+
+def trig_rows(tr, coef):
+    """sum_j tr[:, j] coef[:, j] (N, R, 2) for coefficients coef (R, 3, 2) and tr = trig(theta) (N, 3).
+
+    The sums np.einsum("nj,rjk->nrk", tr, coef) forms, in its order (the same values, checked
+    bitwise): einsum itself on a few thetas, where it is cheaper, and on more the sums written
+    out along theta (einsum takes 70 us on a 721-theta grid times two rows, this 10 us).
+    """
+    if len(tr) <= EINSUM_MAX:
+        return np.einsum("nj,rjk->nrk", tr, coef)
+    k = coef.transpose(1, 0, 2).reshape(3, -1, 1)  # (3, R * 2, 1): one row per output component
+    out = k[0] + tr[None, :, 1] * k[1] + tr[None, :, 2] * k[2]  # (R * 2, N)
+    return out.T.reshape(len(tr), len(coef), 2)
+
+
+def dot_rows(e, t):
+    """sum_k e[:, :, k] t[:, k] (N, R) for vectors e (N, R, 2) and t (N, 2): np.einsum("nrk,nk->nr")'s
+    values (checked bitwise), einsum itself on a few rows, the written-out sums on many."""
+    if len(e) <= EINSUM_MAX:
+        return np.einsum("nrk,nk->nr", e, t)
+    return e[:, :, 0] * t[:, None, 0] + e[:, :, 1] * t[:, None, 1]

@@ -10,8 +10,8 @@ from itertools import combinations
 
 import numpy as np
 
-from apo_cspace.features.base import InfeasibleContactSet, trig, wrap
-from apo_cspace.features.edges import FixedThetaLine, ThetaEdge, eval_rows, solve_pair
+from apo_cspace.features.base import InfeasibleContactSet, dot_rows, trig, trig_rows, wrap
+from apo_cspace.features.edges import FixedThetaLine, ThetaEdge, cramer, eval_rows, solve_pair
 from apo_cspace.features.facets import Facet
 from apo_cspace.features.free import FreeSpace
 from apo_cspace.features.geometry import contact_geometry
@@ -26,9 +26,14 @@ VALID_SLACK = 1e-9  # m: a solution this far outside its validity range still co
 ANGLE_TOL = 1e-9  # rad: two ee contacts agree on theta
 GRID = 721  # theta samples on [-pi, pi] for bracketing roots (0.5 degree)
 APPLY_PAD = 2  # grid steps kept around the contacts' common applicability range
+ARC_SLACK = 1e-9  # rad: rounding allowance on the applicability intervals when ruling vertices out
+NARROW = 1e-6  # rad: common applicability intervals up to this wide are checked by one bound
+NUMERIC_TOL = 1e-9  # m: the residual below which project_numeric counts a pose as converged
 # Row normals and offsets are trig polynomials of degree <= 2 in theta, so "zero at every
 # theta" is decided exactly on a few distinct samples.
 PROBE = np.linspace(-np.pi, np.pi, 10)[:-1] + 0.1234
+_THETA_GRID = np.linspace(-np.pi, np.pi, GRID)
+_THETA_GRID.flags.writeable = False
 _EDGE_KINDS = {("ve", "ve"): "edge-class1", ("ev", "ev"): "edge-class2", ("ev", "ve"): "edge-class3"}
 
 
@@ -55,12 +60,12 @@ def feature_for(table, contacts, geometry=None):
                     f"{_name(contacts)}: {fixed[0].contact} needs theta = {theta:.6f} but {g.contact} needs {g.theta_fixed:.6f}"
                 )
         return _best(contacts, [_at_fixed_theta(table, contacts, geoms, rows_n, rows_k, theta, "edge-class0")])
-    rows_n, rows_k, owner, n_grid = _drop_duplicate_rows(rows_n, rows_k, owner, PROBE)
+    rows_n, rows_k, owner, dets = _drop_duplicate_rows(rows_n, rows_k, owner, PROBE)
     if len(rows_k) == 1:
         return Facet(table, contacts, geoms[owner[0]], geoms)
     pairs = list(combinations(range(len(rows_k)), 2))
-    det_abs = {pr: _det_abs(n_grid, *pr) for pr in pairs}
-    parallel = [pr for pr in pairs if det_abs[pr].max() < PARALLEL_EPS]
+    det_max, det_min = dets.max(axis=0), dets.min(axis=0)
+    parallel = [pr for pr in pairs if det_max[pr] < PARALLEL_EPS]
     if parallel:
         i, j = parallel[0]
         found = []
@@ -72,34 +77,37 @@ def feature_for(table, contacts, geometry=None):
         if not found:
             raise last
         return _best(contacts, found)
-    base = max(pairs, key=lambda pr: det_abs[pr].min())
+    base = max(pairs, key=lambda pr: det_min[pr])
     if len(rows_k) == 2:
         return ThetaEdge(table, contacts, geoms, rows_n, rows_k, _edge_kind(geoms, owner, base))
-    return _along_edge(table, contacts, geoms, rows_n, rows_k, owner, base, np.linspace(-np.pi, np.pi, GRID))
+    return _along_edge(table, contacts, geoms, rows_n, rows_k, owner, base, _THETA_GRID)
 
 
-def _det_abs(n, i, j):
-    return np.abs(n[:, i, 0] * n[:, j, 1] - n[:, i, 1] * n[:, j, 0])
+def _pair_dets(n):
+    """|n_i x n_j| (N, R, R) for every pair of row normals n (N, R, 2)."""
+    return np.abs(n[:, :, None, 0] * n[:, None, :, 1] - n[:, :, None, 1] * n[:, None, :, 0])
 
 
 def _drop_duplicate_rows(rows_n, rows_k, owner, grid):
     """Remove rows that repeat another row's constraint at every theta (an implied contact).
 
-    Returns the kept rows_n, rows_k, owner and their normals on the grid (N, R, 2).
+    Returns the kept rows_n, rows_k, owner and |n_i x n_j| of the kept rows on the grid (N, R, R).
     """
     n_grid, d_grid = eval_rows(rows_n, rows_k, grid)
+    dets = _pair_dets(n_grid)
+    parallel = dets.max(axis=0) < PARALLEL_EPS
     keep = []
     for r in range(len(rows_k)):
         dup = False
         for k in keep:
-            if _det_abs(n_grid, k, r).max() < PARALLEL_EPS:
+            if parallel[k, r]:
                 sign = np.sign(np.sum(n_grid[:, k] * n_grid[:, r], axis=1))
                 dup = np.max(np.abs(d_grid[:, r] - sign * d_grid[:, k])) < CONSISTENT_TOL
             if dup:
                 break
         if not dup:
             keep.append(r)
-    return rows_n[keep], rows_k[keep], [owner[r] for r in keep], n_grid[:, keep]
+    return rows_n[keep], rows_k[keep], [owner[r] for r in keep], dets[:, keep][:, :, keep]
 
 
 def _name(contacts):
@@ -138,20 +146,19 @@ def _at_fixed_theta(table, contacts, geoms, rows_n, rows_k, theta, line_kind):
     n, d = eval_rows(rows_n, rows_k, np.array([theta]))
     n, d = n[0], d[0]
     u, s, vt = np.linalg.svd(n, full_matrices=False)
-    inv = np.zeros_like(s)  # the pseudo-inverse from this one SVD, as np.linalg.pinv forms it
-    large = s > RANK_EPS * s[0]  # singular values come sorted, largest first
-    inv[large] = 1.0 / s[large]
+    # the pseudo-inverse from this one SVD, as np.linalg.pinv forms it (s sorted, largest first)
+    inv = np.divide(1.0, s, out=np.zeros_like(s), where=s > RANK_EPS * s[0])
     t = (vt.T @ (inv[:, None] * u.T)) @ d
-    res = float(np.max(np.abs(n @ t - d)))
+    res = float(np.abs(n @ t - d).max())
     if res > CONSISTENT_TOL:
         raise InfeasibleContactSet(f"{_name(contacts)}: contradictory at theta = {theta:.6f} (residual {res:.3g} m)")
     if len(s) > 1 and s[1] > RANK_EPS:
         q = np.array([t[0], t[1], theta])
         feat = Vertex(table, contacts, geoms, q[None, :])
-        return feat, float(feat.margin_on(q)[0])
+        return feat, feat.margin_at(q)
     anchor = next(g for g in geoms if g.p_e is not None)
     feat = FixedThetaLine(table, contacts, geoms, theta, anchor, line_kind)
-    return feat, float(feat.angle_margin(theta)[0])
+    return feat, feat.angle_margin_at(theta)
 
 
 def _parallel_thetas(rows_n, rows_k, i, j, contacts):
@@ -178,25 +185,32 @@ def _along_edge(table, contacts, geoms, rows_n, rows_k, owner, base, grid):
     """Three or more rows without parallel pairs: solve the others along the base pair's edge."""
     bn, bk = rows_n[list(base)], rows_k[list(base)]
     others = [r for r in range(len(rows_k)) if r not in base]
-    on, ok = rows_n[others], rows_k[others]
+    ok = rows_k[others]
+    all_n = rows_n[list(base) + others]  # the pair's normals first
 
     def h(theta):
-        tr = trig(theta)  # one trig for both row sets
-        t, _ = solve_pair(bn, bk, theta, tr)
-        n, d = eval_rows(on, ok, theta, tr)
-        return np.einsum("nrk,nk->nr", n, t) - d, t
+        tr = trig(theta)
+        n = trig_rows(tr, all_n)  # one pass for every row's normal; the offsets stay two products
+        t, _ = cramer(n, tr @ bk.T)  # (the rounding of a product's column depends on its width)
+        return dot_rows(n[:, 2:], t) - tr @ ok.T, t
 
-    hg, tg = h(grid)
-    live = np.max(np.abs(hg), axis=0) > CONSISTENT_TOL
-    if not np.any(live):  # every extra row is implied by the pair: still an edge
-        return ThetaEdge(table, contacts, geoms, bn, bk, _edge_kind(geoms, owner, base))
     # A vertex must lie where every contact applies (_best rejects the others), so roots are
     # only searched there: fewer brackets, and no double-root search far from any solution.
-    applies = _applicable(geoms, grid, APPLY_PAD * (grid[1] - grid[0]))
-    if not np.any(applies):
-        raise InfeasibleContactSet(f"{_name(contacts)}: overdetermined or outside the validity range "
-                                   "(the contacts never apply at one theta)")
-    grid, hg, tg = grid[applies], hg[applies], tg[applies]
+    applies = np.flatnonzero(_applicable(geoms, grid, APPLY_PAD * (grid[1] - grid[0])))
+    live = None
+    if len(applies) >= 2:  # (a single theta would take another matmul path: other rounding)
+        hg, tg = h(grid[applies])  # the values h(grid) has there, bit for bit
+        live = np.max(np.abs(hg), axis=0) > CONSISTENT_TOL
+    if live is None or not live[0]:  # is every extra row implied? Only the whole grid tells
+        hg, tg = h(grid)
+        live = np.max(np.abs(hg), axis=0) > CONSISTENT_TOL
+        if not np.any(live):  # every extra row is implied by the pair: still an edge
+            return ThetaEdge(table, contacts, geoms, bn, bk, _edge_kind(geoms, owner, base))
+        if not len(applies):
+            raise InfeasibleContactSet(f"{_name(contacts)}: overdetermined or outside the validity range "
+                                       "(the contacts never apply at one theta)")
+        hg, tg = hg[applies], tg[applies]
+    grid = grid[applies]
     r = int(np.flatnonzero(live)[0])
 
     def f(th):
@@ -208,7 +222,7 @@ def _along_edge(table, contacts, geoms, rows_n, rows_k, owner, base, grid):
         res, t = h(roots)
         ok = np.max(np.abs(res), axis=1) < CONSISTENT_TOL
         cand = [np.array([t[k, 0], t[k, 1], roots[k]]) for k in np.flatnonzero(ok)]
-    if not cand:
+    if not cand and not _rules_out_vertices(geoms, table.m_radius, bn, bk, rows_n[others[r]], rows_k[others[r]]):
         cand = _numeric_candidates(table, contacts, grid, hg, tg)
     if not cand:
         raise InfeasibleContactSet(f"{_name(contacts)}: overdetermined or outside the validity range, no "
@@ -225,6 +239,70 @@ def _applicable(geoms, theta, pad):
         if g.centre is not None:
             ok &= np.abs(wrap(theta - g.centre)) <= g.half + pad
     return ok
+
+
+def _common_arcs(geoms, slack):
+    """The intersection of the contacts' applicability intervals, each widened by slack (rad).
+
+    Returns its pieces [(lo, hi), ...] (hi - lo < 2 pi, an empty list when the intervals never
+    meet), or None when it is the whole circle. Each piece starts where one interval does.
+    """
+    arcs = [(g.centre - g.half - slack, 2 * (g.half + slack)) for g in geoms
+            if g.centre is not None and g.half + slack < np.pi]  # fmt: skip
+    if not arcs:
+        return None
+    pieces = []
+    for start, _ in arcs:
+        left = []  # how far each interval reaches beyond start, if it holds start
+        for lo, length in arcs:
+            offset = (start - lo) % (2 * np.pi)
+            if offset > length:
+                break
+            left.append(length - offset)
+        else:
+            pieces.append((start, start + min(left)))
+    return pieces
+
+
+def _rules_out_vertices(geoms, rho, bn, bk, nr, kr):
+    """True when no pose satisfying every row to NUMERIC_TOL lies where every contact applies.
+
+    Then the numeric fallback could only find vertices that _best rejects. Decided where the
+    contacts' common applicability interval is empty or narrow (a touching pair of intervals,
+    e.g. two contacts that hold on opposite sides of one ee configuration): the extra row
+    (nr, kr) along the base pair's edge (bn, bk) is bounded away from zero there by its value
+    at the piece's middle and a Lipschitz bound from the coefficients (cspace-math.md 1.4:
+    every normal and offset is a + b cos + c sin). Wider intervals are left to the fallback.
+    """
+    pieces = _common_arcs(geoms, VALID_SLACK / rho + ARC_SLACK)
+    if pieces is None or any(hi - lo > NARROW for lo, hi in pieces):
+        return False
+    n_coef = np.concatenate([bn, nr[None]]).transpose(0, 2, 1).reshape(-1, 3)  # (a, b, c) per component
+    k_coef = np.concatenate([bk, kr[None]])
+    m_n, d_n = _trig_bounds(n_coef)
+    m_d, d_d = _trig_bounds(k_coef)
+    for lo, hi in pieces:
+        mid, w = np.array([0.5 * (lo + hi)]), 0.5 * (hi - lo)
+        t, det = solve_pair(bn, bk, mid)
+        det_min = abs(det[0]) - 4 * m_n * d_n * w  # |(n00 n11 - n01 n10)'| <= 4 m_n d_n
+        if det_min <= 0:
+            return False
+        t_max = 2 * np.sqrt(2) * m_n * m_d / det_min  # |adj(N) d| / |det|
+        inv = 2 * m_n / det_min  # |N^-1|
+        # |h'| with h = n_r . T - d_r and T' = N^-1 (d' - N' T)
+        lip = np.sqrt(2) * d_n * t_max + np.sqrt(2) * m_n * inv * (np.sqrt(2) * d_d + 2 * d_n * t_max) + d_d
+        tol = NUMERIC_TOL * (1 + 2 * m_n * inv)  # |h| at a pose whose rows are all within NUMERIC_TOL
+        tr = trig(mid)
+        h_mid = abs(float((tr @ nr)[0] @ t[0] - (tr @ kr)[0]))
+        if h_mid - lip * w <= 2 * tol:
+            return False
+    return True
+
+
+def _trig_bounds(coef):
+    """Bounds on |f| and |f'| over theta for the rows f = a + b cos + c sin of coef (R, 3)."""
+    amp = np.hypot(coef[:, 1], coef[:, 2])
+    return float(np.max(np.abs(coef[:, 0]) + amp)), float(np.max(amp))
 
 
 def _numeric_candidates(table, contacts, grid, hg, tg):
