@@ -10,7 +10,7 @@ and its analytic projection must equal the numeric one.
 import numpy as np
 import pytest
 from cspace_scenes import build_contacts, make_table, star_polygon, world_polygon
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import HealthCheck, assume, example, given, settings
 from hypothesis import strategies as st
 
 from apo_contacts.contacts import Contact
@@ -30,6 +30,7 @@ KIND_SETS = [("ve",), ("ev",), ("vv",), ("ee",), ("ve", "ve"), ("ev", "ev"), ("v
 
 @SETTINGS
 @given(seed=st.integers(0, 2**32 - 1), kinds=st.sampled_from(KIND_SETS), nverts=st.integers(4, 7))
+@example(seed=16912842, kinds=("ve", "vw"), nverts=4)  # two theta* 0.005 rad apart: numeric lands on the other
 def test_constructed_feature_contains_the_pose(seed, kinds, nverts):
     rng = np.random.default_rng(seed)
     poly = star_polygon(rng, nverts)
@@ -40,7 +41,8 @@ def test_constructed_feature_contains_the_pose(seed, kinds, nverts):
         table = make_table(poly, fixed)
     except InputError:
         assume(False)
-    feat = nearest_branch(feature_for(table, contacts), q0[None])
+    every = feature_for(table, contacts)
+    feat = nearest_branch(every, q0[None])
     assert feat.dimension == 3 - min(3, sum(RANK[k] for k in kinds))
     assert np.max(np.abs(feat.residual(q0))) < 1e-9
     assert feat.validity(q0)[0] > -1e-9
@@ -65,7 +67,9 @@ def test_constructed_feature_contains_the_pose(seed, kinds, nverts):
         assert np.allclose(feat.project(q[None]), num.poses, atol=1e-9)
     elif feat.dimension == 1:  # theta fixed by the set: the in-slice projection is the metric-nearest point
         num = project_numeric(table, feat.contacts, q[None])
-        assert np.allclose(feat.project(q[None]), num.poses, atol=1e-9)
+        # Gauss-Newton from the perturbed pose may settle on another applicable branch (theta*)
+        branches = [every, *getattr(every, "alternatives", ())]
+        assert any(np.allclose(b.project(q[None]), num.poses, atol=1e-9) for b in branches), (branches, num.poses)
 
 
 @SETTINGS
