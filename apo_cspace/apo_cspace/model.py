@@ -208,7 +208,7 @@ def build_model(scene, t, poses, params=None, progress=None, candidates=None):
 def _transition_steps(table, features, states):
     """Contact events of each change between the candidate states (segment.transition_steps)."""
     return transition_steps(states, lambda cs: _implied(table, cs),
-                            lambda a, b: _features_meet(table, features, a, b))
+                            lambda a, b: _features_meet(table, features, a, b), features.steps_memo)
 
 
 def _features_meet(table, features, a, b):

@@ -47,7 +47,7 @@ def cost_matrix(candidates, n):
     return cost
 
 
-def transition_steps(states, implied, meet=None):
+def transition_steps(states, implied, meet=None, memo=None):
     """(S, S) number of contact events of each state change (0 on the diagonal).
 
     ``implied(contacts)`` is a contact set with every contact it implies (an ee contact
@@ -55,22 +55,31 @@ def transition_steps(states, implied, meet=None):
     set contains the other's and the larger state has at most one contact beyond it (a
     contact made or lost; two independent contacts are not made at the same instant), or
     when ``meet(a, b)`` says some configuration makes both (a vertex sliding over a corner
-    crosses from one facet into the next there); else it is two.
+    crosses from one facet into the next there); else it is two. ``memo`` (a dict) keeps
+    each pair's count: it depends on the scene only, and the same states recur over logs.
     """
+    memo = {} if memo is None else memo
     full = [implied(s) for s in states]
     k = len(states)
     steps = np.full((k, k), 2, dtype=np.int32)
     for a in range(k):
         for b in range(a + 1, k):
-            lo, hi = (a, b) if len(full[a]) <= len(full[b]) else (b, a)
-            if full[lo] <= full[hi]:
-                one = len(states[hi] - full[lo]) <= 1  # two contacts made at once are two events
-            else:
-                one = meet is not None and meet(states[a], states[b])
+            key = (states[a], states[b])
+            one = memo.get(key)
+            if one is None:
+                one = memo[key] = _one_event(states[a], states[b], full[a], full[b], meet)
             if one:
                 steps[a, b] = steps[b, a] = 1
         steps[a, a] = 0
     return steps
+
+
+def _one_event(sa, sb, fa, fb, meet):
+    """True if the change between states sa and sb (implied sets fa, fb) is one contact event."""
+    (lo, full_lo), (hi, full_hi) = ((sa, fa), (sb, fb)) if len(fa) <= len(fb) else ((sb, fb), (sa, fa))
+    if full_lo <= full_hi:
+        return len(hi - full_lo) <= 1  # two contacts made at once are two events
+    return meet is not None and meet(sa, sb)
 
 
 def viterbi(cost, params, steps=None):

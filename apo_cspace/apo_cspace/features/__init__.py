@@ -39,6 +39,7 @@ class FeatureCache:
         self._geometry = {}  # Contact -> ContactGeometry (or its InfeasibleContactSet)
         self.candidate_memo = {}  # select.py: detected pairs -> candidate contact sets
         self.reduce_memo = {}  # select.py: combination of pairs -> reduced set, or None
+        self.steps_memo = {}  # segment.py: (state, state) -> one contact event or not
 
     def geometry(self, contact):
         """contact_geometry of one contact, computed once per cache (raises like it)."""
