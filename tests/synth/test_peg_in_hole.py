@@ -121,3 +121,17 @@ def test_writers(demo):
         {"kind": "ev", "moving": "peg/e3", "fixed": "left/v2"},
         {"kind": "ve", "moving": "peg/v1", "fixed": "right/e3"},
     ]
+
+
+def test_extra_vertices_keep_the_demonstration():
+    """The cost-scaling variant (apo bench model --extra-vertices): more fixed vertices, far
+    from contact, and the same true contact sequence."""
+    from apo_cspace.synth import peg_in_hole_with_extra_vertices
+
+    scene, motion = peg_in_hole_with_extra_vertices(15)
+    assert sum(len(b.polygon) for b in scene.fixed) == 12 + 15
+    demo = generate(scene, motion, np.random.default_rng(0), sigma_xy=0.0005, sigma_theta=math.radians(0.3), frames=64)
+    seq = [s.contacts for s in demo.true_segments]
+    assert seq == EXPECTED
+    for body in scene.fixed:
+        assert shapely.Polygon(body.polygon).is_valid

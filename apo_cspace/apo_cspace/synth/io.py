@@ -69,6 +69,29 @@ def peg_in_hole_with_clearance(clearance_m):
     return scene_from_json(d)
 
 
+def peg_in_hole_with_extra_vertices(count):
+    """(Scene, Motion): the bundled peg-in-hole with ``count`` more fixed vertices, for cost scaling.
+
+    They form 2 mm teeth on the far outer sides of the left block and the floor (their last
+    edges, so every feature the motion names keeps its name), away from any contact.
+    """
+    from apo_contacts.scene import scene_from_json
+
+    scene, _ = load_builtin("peg-in-hole")
+    d = scene.to_json()
+    shares = {"left": (count + 1) // 2, "floor": count // 2}
+    for body in d["fixed"]:
+        k = shares.get(body["name"], 0)
+        if not k:
+            continue
+        (x0, y0), (_, y1) = body["polygon"][-1], body["polygon"][0]  # the last edge runs down x = x0
+        ys = np.linspace(y0, y1, k + 2)[1:-1]
+        body["polygon"] += [[x0 - 0.002 * (j % 2 == 0), float(y)] for j, y in enumerate(ys)]
+    d["name"] = f"peg-in-hole+{count}v"
+    scene = scene_from_json(d)
+    return scene, load_motion(builtin_motion_path("peg-in-hole"), FeatureTable(scene))
+
+
 def observations_csv(demo):
     """The formats.md observation CSV: t,x,y,theta, then extra columns outlier,segment."""
     seg = np.full(len(demo.t), -1)
