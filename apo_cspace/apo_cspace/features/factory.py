@@ -6,6 +6,7 @@ theta-edge, parallel rows fix theta* by their consistency, and a third row is so
 a pair's edge by bracketed root finding in theta (numeric projection as the fallback).
 """
 
+import math
 from itertools import combinations
 
 import numpy as np
@@ -143,22 +144,55 @@ def _best(contacts, found):
 
 def _at_fixed_theta(table, contacts, geoms, rows_n, rows_k, theta, line_kind):
     """(feature, margin) when theta is known: a linear system in T of rank 2 (vertex) or 1 (line)."""
-    n, d = eval_rows(rows_n, rows_k, np.array([theta]))
-    n, d = n[0], d[0]
-    u, s, vt = np.linalg.svd(n, full_matrices=False)
-    # the pseudo-inverse from this one SVD, as np.linalg.pinv forms it (s sorted, largest first)
-    inv = np.divide(1.0, s, out=np.zeros_like(s), where=s > RANK_EPS * s[0])
-    t = (vt.T @ (inv[:, None] * u.T)) @ d
-    res = float(np.abs(n @ t - d).max())
+    t, res, rank = _solve_rows_at(rows_n.tolist(), rows_k.tolist(), float(theta))
     if res > CONSISTENT_TOL:
         raise InfeasibleContactSet(f"{_name(contacts)}: contradictory at theta = {theta:.6f} (residual {res:.3g} m)")
-    if len(s) > 1 and s[1] > RANK_EPS:
+    if rank == 2:
         q = np.array([t[0], t[1], theta])
         feat = Vertex(table, contacts, geoms, q[None, :])
         return feat, feat.margin_at(q)
     anchor = next(g for g in geoms if g.p_e is not None)
     feat = FixedThetaLine(table, contacts, geoms, theta, anchor, line_kind)
     return feat, feat.angle_margin_at(theta)
+
+
+def _solve_rows_at(rows_n, rows_k, theta):
+    """The rows n_i(theta) . T = d_i(theta) at one theta, on Python floats (a few rows: numpy's
+    per-call cost was most of the solve) -> (T (2,), largest row residual, rank).
+
+    Rank 2 when the smallest singular value of the (R, 2) normal matrix exceeds RANK_EPS (its
+    square is det(N^T N) / s_0^2, and det(N^T N) the sum of the squared cross products of
+    the rows, which stays exact where rows are parallel); T is then solved from the pair of
+    rows with the largest cross product (any independent pair gives the solution of a
+    consistent system). Rank 1: the least-norm solution along the rows' common normal.
+    """
+    c, s = math.cos(theta), math.sin(theta)
+    n = [(a[0][0] + c * a[1][0] + s * a[2][0], a[0][1] + c * a[1][1] + s * a[2][1]) for a in rows_n]
+    d = [k[0] + c * k[1] + s * k[2] for k in rows_k]
+    best, pair, gram = 0.0, None, 0.0
+    for i in range(len(n)):
+        for j in range(i + 1, len(n)):
+            cross = n[i][0] * n[j][1] - n[i][1] * n[j][0]
+            gram += cross * cross
+            if abs(cross) > best:
+                best, pair = abs(cross), (i, j)
+    total = sum(x * x + y * y for x, y in n)  # s_0^2 + s_1^2
+    s0_sq = 0.5 * (total + math.sqrt(max(total * total - 4.0 * gram, 0.0)))
+    if pair is not None and gram > (RANK_EPS * RANK_EPS) * s0_sq:
+        i, j = pair
+        det = n[i][0] * n[j][1] - n[i][1] * n[j][0]
+        t = ((d[i] * n[j][1] - d[j] * n[i][1]) / det, (n[i][0] * d[j] - n[j][0] * d[i]) / det)
+        rank = 2
+    else:
+        big = max(range(len(n)), key=lambda r: n[r][0] ** 2 + n[r][1] ** 2)
+        norm = math.hypot(*n[big])
+        if norm == 0.0:
+            return (0.0, 0.0), max(abs(v) for v in d), 0
+        u = (n[big][0] / norm, n[big][1] / norm)  # the common normal
+        along = sum((x * u[0] + y * u[1]) * v for (x, y), v in zip(n, d, strict=True)) / total
+        t, rank = (along * u[0], along * u[1]), 1
+    res = max(abs(x * t[0] + y * t[1] - v) for (x, y), v in zip(n, d, strict=True))
+    return t, res, rank
 
 
 def _parallel_thetas(rows_n, rows_k, i, j, contacts):
