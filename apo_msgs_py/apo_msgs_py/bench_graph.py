@@ -104,9 +104,10 @@ def replay_run(rig, path, rate):
     rig.reset()
     player = Player(rig.node, path, [rig.pose_topic, "/demo/end"], rate)
     start = time.perf_counter()
-    player.play_once()
-    ok = rig.wait(lambda: rig.model is not None, MODEL_TIMEOUT_S)
+    player.play_once()  # publishes without spinning: the graph's outputs queue up meanwhile
     n = len(rig.poses)
+    # the queued model can be taken before queued contact sets: wait for both (or the timeout)
+    ok = rig.wait(lambda: rig.model is not None and len(rig.contact_rx) >= n, MODEL_TIMEOUT_S)
     got = len(rig.contact_rx)
     return ok and got == n and len(rig.model["observations"]) == n, got, time.perf_counter() - start
 
