@@ -71,27 +71,69 @@ def _convex(ring):
 
 
 def _ears(ring):
-    """Triangles (k, 3, 2) tiling a simple ccw polygon (ear clipping)."""
+    """Index triangles [(i, j, k)] tiling a simple ccw polygon (ear clipping, the smallest ear
+    first: small features such as teeth come off as their own triangles, the body stays whole;
+    a straight-through vertex they leave behind is dropped)."""
     idx, out = list(range(len(ring))), []
     while len(idx) > 3:
-        for k in range(len(idx)):
-            a, b, c = (ring[idx[(k + j) % len(idx)]] for j in (-1, 0, 1))
-            if (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]) <= 0:
-                continue  # reflex (or flat) corner: not an ear
-            tri = np.array([a, b, c])
-            others = [ring[i] for i in idx if not any(np.array_equal(ring[i], v) for v in tri)]
-            if not any(_convex_contains(tri, p) for p in others):
-                out.append(tri)
-                del idx[k]
-                break
-        else:
+        p = ring[idx]
+        a, c = np.roll(p, 1, axis=0), np.roll(p, -1, axis=0)
+        area2 = _cross(p - a, c - a)
+        straight = np.flatnonzero((area2 == 0.0) & (np.sum((p - a) * (c - p), axis=1) > 0))
+        if len(straight):
+            del idx[int(straight[0])]
+            continue
+        cand = np.flatnonzero(area2 > 0)  # convex corners
+        tri = np.stack([a[cand], p[cand], c[cand]], axis=1)  # (K, 3, 2)
+        edge = np.roll(tri, -1, axis=1) - tri
+        rel = p[None, :, None, :] - tri[:, None, :, :]  # (K, m, 3, 2): every point from each corner
+        inside = np.all(edge[:, None, :, 0] * rel[..., 1] - edge[:, None, :, 1] * rel[..., 0] >= 0, axis=2)
+        corner = np.any(np.all(p[None, :, None, :] == tri[:, None, :, :], axis=3), axis=2)  # the ear's own points
+        ears = cand[~np.any(inside & ~corner, axis=1)]
+        if not len(ears):
             raise ValueError("polygon is not simple")
-    return out + [ring[idx]]
+        k = int(ears[np.argmin(area2[ears])])
+        out.append([idx[k - 1], idx[k], idx[(k + 1) % len(idx)]])
+        del idx[k]
+    return out + [list(idx)]
 
 
-def _convex_contains(ring, p):
-    e = np.roll(ring, -1, axis=0) - ring
-    return bool(np.all(e[:, 0] * (p[1] - ring[:, 1]) - e[:, 1] * (p[0] - ring[:, 0]) >= 0))
+def _cross(u, v):
+    return u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]
+
+
+def _convex_pieces(ring):
+    """Convex pieces [(k, 2)] tiling a simple ccw polygon: its ear triangles, merged across each
+    shared diagonal while the union stays convex (Hertel-Mehlhorn). Few pieces with tight boxes
+    keep the separating-axis test cheap where a polygon has many vertices far from contact."""
+    pieces = _ears(ring)
+    merged = True
+    while merged:
+        merged = False
+        for a in range(len(pieces)):
+            for b in range(a + 1, len(pieces)):
+                union = _union_across_diagonal(pieces[a], pieces[b])
+                if union is not None and _convex(ring[union]):
+                    pieces[a] = union
+                    del pieces[b]
+                    merged = True
+                    break
+            if merged:
+                break
+    return [ring[p] for p in pieces]
+
+
+def _union_across_diagonal(pa, pb):
+    """The ccw index ring of pieces pa and pb joined along an edge they share (i -> j in pa,
+    j -> i in pb), or None when they share none."""
+    for k in range(len(pa)):
+        i, j = pa[k], pa[(k + 1) % len(pa)]
+        for m in range(len(pb)):
+            if pb[m] == j and pb[(m + 1) % len(pb)] == i:
+                a = pa[k + 1 :] + pa[: k + 1]  # j ... i
+                b = pb[m + 1 :] + pb[: m + 1]  # i ... j
+                return a + b[1:-1]
+    return None
 
 
 def _outward(ring):
@@ -114,7 +156,7 @@ def _separation_setup(moving, fixed_polygons):
     for poly in fixed_polygons:
         ring = _ccw(poly)
         try:
-            pieces += [ring] if _convex(ring) else _ears(ring)
+            pieces += [ring] if _convex(ring) else _convex_pieces(ring)
         except ValueError:  # no ear found (collinear runs): leave every pose to GEOS
             return None
     size = max(len(p) for p in pieces)

@@ -188,3 +188,39 @@ def test_separation_prefilter_needs_a_convex_moving_part():
     from apo_contacts.collision import _shapes
 
     assert _shapes(TABLES["lpeg"]).sat is None
+
+
+def test_convex_pieces_keep_a_toothed_block_whole():
+    """The separating-axis pieces of a block with 2 mm teeth on its far side: they tile it,
+    each is convex, and the teeth come off alone (ear clipping of the smallest ear first,
+    then Hertel-Mehlhorn merging), so only the body's piece reaches the block's contact side
+    (the plain ear fan gave 16 of 17 slivers reaching it, each tested at every pose)."""
+    from apo_contacts.collision import _ccw, _convex, _convex_pieces
+
+    side = [[-0.1 - 0.002 * (j % 2 == 0), y] for j, y in enumerate(np.linspace(0.0, -0.05, 34)[1:-1])]
+    ring = _ccw(np.array([[-0.1, -0.05], [-0.01, -0.05], [-0.01, 0.0], [-0.1, 0.0], *side]))
+    pieces = _convex_pieces(ring)
+    union = shapely.union_all([shapely.Polygon(p) for p in pieces])
+    assert union.symmetric_difference(shapely.Polygon(ring)).area < 1e-12
+    assert abs(sum(shapely.Polygon(p).area for p in pieces) - shapely.Polygon(ring).area) < 1e-12  # no overlaps
+    assert all(_convex(p) for p in pieces)
+    assert sum(1 for p in pieces if p[:, 0].max() > -0.05) == 1
+    assert len(pieces) == 17  # 16 teeth and the body
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(4, 24))
+def test_convex_pieces_tile_random_star_polygons(seed, n):
+    from apo_contacts.collision import _ccw, _convex, _convex_pieces
+
+    rng = np.random.default_rng(seed)
+    angle = np.sort(rng.uniform(0, 2 * np.pi, n))
+    radius = rng.uniform(0.3, 1.0, n)
+    ring = _ccw(np.column_stack([radius * np.cos(angle), radius * np.sin(angle)]))
+    poly = shapely.Polygon(ring)
+    if not poly.is_valid or poly.area < 1e-3:
+        return
+    pieces = _convex_pieces(ring)
+    assert all(_convex(p) for p in pieces)
+    assert abs(sum(shapely.Polygon(p).area for p in pieces) - poly.area) < 1e-9
+    assert shapely.union_all([shapely.Polygon(p) for p in pieces]).symmetric_difference(poly).area < 1e-9
