@@ -40,6 +40,7 @@ class _Shapes:
         self.moving = moving
         shapely.prepare(moving)
         self.m_a, self.m_b = _segments([moving.exterior])
+        self.m_radius_sq = float(np.max(np.sum(np.asarray(table.mv) ** 2, axis=1))) * (1 + 1e-9)
         self.sat = _separation_setup(table.mv, [b.polygon for b in table.scene.fixed])
 
 
@@ -218,8 +219,11 @@ def _vertex_depth(shapes, world, body):
     inside = shapely.contains_xy(shapes.fixed, world[..., 0], world[..., 1])
     k, i = np.nonzero(inside)
     np.maximum.at(depth, k, _distance_to_segments(world[k, i], shapes.f_a, shapes.f_b))
-    inside = shapely.contains_xy(shapes.moving, body[..., 0], body[..., 1])
-    k, j = np.nonzero(inside)
+    # the moving polygon lies in the disk of its largest vertex radius: only fixed vertices in
+    # that disk can be inside it (most of a large scene's are far from the part)
+    k, j = np.nonzero(body[..., 0] ** 2 + body[..., 1] ** 2 <= shapes.m_radius_sq)
+    inside = shapely.contains_xy(shapes.moving, body[k, j, 0], body[k, j, 1])
+    k, j = k[inside], j[inside]
     np.maximum.at(depth, k, _distance_to_segments(body[k, j], shapes.m_a, shapes.m_b))
     return depth
 
