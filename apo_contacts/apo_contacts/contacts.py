@@ -24,6 +24,19 @@ class Contact:
     def __str__(self):
         return f"{self.kind}:{self.moving}|{self.fixed}"
 
+    def __hash__(self):
+        # contacts key every set, memo and cache of the engine: the dataclass hash rebuilt a
+        # tuple on each of ~6000 calls per model; kept once computed (and never pickled, as
+        # string hashes differ between processes)
+        h = self.__dict__.get("_hash")
+        if h is None:
+            h = hash((self.kind, self.moving, self.fixed))
+            object.__setattr__(self, "_hash", h)
+        return h
+
+    def __getstate__(self):
+        return {k: v for k, v in self.__dict__.items() if k != "_hash"}
+
 
 def format_contact_set(contacts):
     """Short stable text of a contact set, e.g. ``{ve:peg/v0|left/e2}``; ``free`` when empty."""
