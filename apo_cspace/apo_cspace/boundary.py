@@ -62,7 +62,7 @@ def kink_sse(t, y, tau):
 def refine_boundaries(table, t, poses, runs, states, window, implied=None):
     """Move each boundary of runs [(state id, first, last)] to its best fit position.
 
-    ``implied(contacts)``: the contacts a set implies (model._implied), to recognise the
+    ``implied(contacts)``: the contacts a set implies (states.with_implied), to recognise the
     c-space vertex where two neighbouring states meet; None = the set itself.
     """
     runs = [list(r) for r in merge_passed_vertices(runs, states, max(2 * window, MERGE_FRAMES), implied)]

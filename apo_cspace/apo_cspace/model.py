@@ -4,9 +4,11 @@
     segment (segment) -> transition points (intersect) -> pinned curves on each
     feature (pathfit) -> corrected observations + a densely sampled path.
 
-``build_model`` is the offline entry (``apo model``); ``IncrementalModeler`` gives the
-provisional segmentation while a demonstration is still running (the path_modeler node)
-and its ``finish`` is exactly ``build_model`` on everything it was given.
+``build_model`` is the offline entry (``apo model``); ``incremental.IncrementalModeler``
+gives the provisional segmentation while a demonstration is still running (the path_modeler
+node) and its ``finish`` is exactly ``build_model`` on everything it was given. Contact
+states (implied contacts, events, adjacency) are in ``states``, the second looks at a
+segmentation in ``resegment``, path clearing in ``pathclear``.
 """
 
 import json
@@ -16,16 +18,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from apo_contacts.collision import COLLISION_TOL, penetration_depth
-from apo_contacts.contacts import Contact, format_contact_set, reduce_contacts
-from apo_contacts.detect import detect_pairs, true_contacts
+from apo_contacts.contacts import Contact, format_contact_set
+from apo_contacts.detect import detect_pairs
 from apo_contacts.features import FeatureTable
 from apo_cspace.boundary import drop_transit_runs, refine_boundaries
-from apo_cspace.features import FeatureCache, InfeasibleContactSet
+from apo_cspace.features import FeatureCache
 from apo_cspace.intersect import transition_point
 from apo_cspace.nearest import nearest
 from apo_cspace.numeric import config_distance
 from apo_cspace.pathclear import (
-    VERTEX_CONTACT_EPS,
     clear_path,
     interval_depth,
     interval_depth_many,
@@ -33,8 +34,10 @@ from apo_cspace.pathclear import (
     unwrap_like,
 )
 from apo_cspace.pathfit import fit_chain, fit_on_feature, fit_pinned, pooled_noise
-from apo_cspace.segment import SegmentParams, segment, transition_steps
-from apo_cspace.select import FREE, SelectionParams, score_candidates
+from apo_cspace.resegment import relabel, with_neighbour_states
+from apo_cspace.segment import SegmentParams, segment
+from apo_cspace.select import SelectionParams, score_candidates
+from apo_cspace.states import adjacency, named_state, state_steps, with_implied
 
 TRANSITION_REACH = 0.005  # m: a transition point this far from both segments' fits is not believed
 
@@ -174,20 +177,20 @@ def build_model(scene, t, poses, params=None, progress=None, candidates=None):
         cands = candidates
     timing["select_s"] = time.perf_counter() - clock - sum(timing.values())
     report("selection", n, n)
-    steps = _transition_steps(table, features, cands.states)
+    steps = state_steps(table, features, cands.states)
     seg = segment(cands, n, params.segmentation, steps)
-    seg = _with_neighbour_states(seg, cands.states, table, features, poses, params, steps)
+    seg = with_neighbour_states(seg, cands.states, table, features, poses, params, steps)
     window = n // params.boundary_frames if params.boundary_frames else 0
     transit = max(1, n // params.transit_frames) if params.transit_frames else 0
-    adjacent = _adjacency(table, features, cands.states, steps)
+    adjacent = adjacency(table, features, cands.states, steps)
     runs = drop_transit_runs(seg.runs, transit, adjacent)
     if window:
-        runs = refine_boundaries(table, t, poses, runs, cands.states, window, lambda cs: _implied(table, cs))
+        runs = refine_boundaries(table, t, poses, runs, cands.states, window, lambda cs: with_implied(table, cs))
         runs = drop_transit_runs(runs, transit, adjacent)  # a boundary moved onto its neighbour's
     if runs != seg.runs:
-        seg = _relabel(seg, runs, cands.states, table, features, poses, params.selection, params.segmentation.outlier_cost)
+        seg = relabel(seg, runs, cands.states, table, features, poses, params.selection, params.segmentation.outlier_cost)
     segments = [
-        Segment(*_named_state(table, features, cands.states[sid], poses[a]), a, b, float(t[a]), float(t[b]))
+        Segment(*named_state(table, features, cands.states[sid], poses[a]), a, b, float(t[a]), float(t[b]))
         for sid, a, b in seg.runs
     ]
     timing["segment_s"] = time.perf_counter() - clock - sum(timing.values())
@@ -203,170 +206,6 @@ def build_model(scene, t, poses, params=None, progress=None, candidates=None):
     distance = np.sqrt(d[:, 0] ** 2 + d[:, 1] ** 2 + (table.m_radius * d[:, 2]) ** 2)
     timing["total_s"] = time.perf_counter() - clock
     return Model(scene.name, t, poses, corrected, labels, seg.outlier, distance, segments, path, timing)
-
-
-def _transition_steps(table, features, states):
-    """Contact events of each change between the candidate states (segment.transition_steps)."""
-    return transition_steps(states, lambda cs: _implied(table, cs),
-                            lambda a, b: _features_meet(table, features, a, b), features.steps_memo)
-
-
-def _features_meet(table, features, a, b):
-    """True if the part can pass from contact set a to b in one event: they differ in one
-    contact point moving onto neighbouring elements (a vertex sliding over a corner, a
-    vertex on a vertex turning flush), and some configuration makes both (the feature of
-    their union exists). Two contacts at different places, one lost as the other is made
-    (one wall of a hole for the other), are two events even where both can hold."""
-    if len(a) != len(b):  # most pairs: one contact each way needs equal sizes
-        return False
-    lost, gained = a - b, b - a
-    if not (len(lost) == len(gained) == 1 and _same_place(table, *lost, *gained)):
-        return False
-    from apo_cspace.select import restates_ee_or_vv
-    union = list(a | b)  # not reduced: an ee contact "implies" the vv at its ends
-    if restates_ee_or_vv(*lost, *gained, table):
-        return True  # they meet where the vv or ee contact they make holds
-    if any(restates_ee_or_vv(x, y, table) for i, x in enumerate(union) for y in union[i + 1:]):
-        return False
-    try:
-        features.get(frozenset(union))
-    except InfeasibleContactSet:
-        return False
-    return True
-
-
-def _adjacency(table, features, states, steps):
-    """adjacent(a, b) for state ids: whether the part can pass from states[a] to states[b] with
-    no time in between. One contact event can; two (one contact lost, another made) only where
-    the two states' features meet, i.e. where the feature of their union exists: elsewhere the
-    part must have moved through their common contacts' state for a while."""
-    def adjacent(a, b):
-        if steps[a, b] <= 1:
-            return True
-        try:
-            features.get(reduce_contacts(states[a] | states[b], table))
-        except InfeasibleContactSet:
-            return False
-        return True
-
-    return adjacent
-
-
-def _same_place(table, c, d):
-    """True if contacts c and d are on incident elements of both parts (the same element,
-    a vertex and an edge ending there, or two edges sharing a vertex)."""
-    def incident(x, x_vertex, y, y_vertex, edge_vertices):
-        if x_vertex and y_vertex:
-            return x == y
-        if x_vertex or y_vertex:
-            v, e = (x, y) if x_vertex else (y, x)
-            return v in edge_vertices(e)
-        return x == y or bool(set(edge_vertices(x)) & set(edge_vertices(y)))
-
-    return (incident(c.moving, c.kind[0] == "v", d.moving, d.kind[0] == "v", table.moving_edge_vertices)
-            and incident(c.fixed, c.kind[1] == "v", d.fixed, d.kind[1] == "v", table.fixed_edge_vertices))
-
-
-NEIGHBOUR_PASSES = 3
-
-
-def _with_neighbour_states(seg, states, table, features, poses, params, steps=None):
-    """The segmentation again once every run's frames are also scored for its neighbours' states.
-
-    A contact set is a candidate only near frames where its pairs were detected, so a run
-    of frames whose noise hides a contact the part still makes (the floor of a corner
-    seen 2 sigma high) may have no candidate with that contact, and the Viterbi path is
-    forced to a neighbouring set that lacks it (it then fits a motion that did not happen,
-    and at a demonstration's end extrapolates it). The state of an adjacent run is a
-    plausible explanation of these frames: they are scored for it with the same cost, and
-    the segmentation is chosen again, until its runs no longer change. Only the runs at
-    the demonstration's two ends are tried: their free end is placed by nothing but their
-    own frames. Interior runs are bounded by transitions and their boundaries placed by
-    the hinge fits; trying them too grew corners passed through into short vertex runs
-    (chamfered slot, 400 frames, 2 of 8 seeds).
-    """
-    from apo_cspace.segment import segment_costs
-    from apo_cspace.select import score_set
-
-    cost = seg.cost.copy()
-    scored = np.isfinite(cost)
-    for _ in range(NEIGHBOUR_PASSES):
-        grew = False
-        last = len(seg.runs) - 1
-        for k, j in ((0, 1), (last, last - 1)) if last > 0 else ():  # the end runs, by their neighbours
-            (_, a, b), sid = seg.runs[k], seg.runs[j][0]
-            idx = a + np.flatnonzero(~scored[a : b + 1, sid])
-            if not len(idx):
-                continue
-            keep, c, _ = score_set(table, features, states[sid], poses[idx], params.selection)
-            cost[idx, sid] = np.where(keep, c, np.inf)
-            scored[idx, sid] = True
-            grew = True
-        if not grew:
-            break
-        new = segment_costs(cost, params.segmentation, steps)
-        if new.runs == seg.runs:
-            return new
-        seg = new
-    return seg
-
-
-def _relabel(seg, runs, states, table, features, sel_poses, sel_params, outlier_cost):
-    """The segmentation with moved boundaries; frames that changed state are scored for it."""
-    from apo_cspace.segment import Segmentation
-    from apo_cspace.select import score_set
-
-    labels = seg.labels.copy()
-    for sid, a, b in runs:
-        labels[a : b + 1] = sid
-    cost = seg.cost.copy()
-    for i in np.flatnonzero((labels != seg.labels) & ~np.isfinite(cost[np.arange(len(labels)), labels])):  # not scored yet
-        sid = labels[i]
-        _, c, _ = score_set(table, features, states[sid], sel_poses[i : i + 1], sel_params)
-        cost[i, sid] = c[0]
-    outlier = cost[np.arange(len(labels)), labels] >= outlier_cost
-    merged = []
-    for sid, a, b in runs:
-        if merged and merged[-1][0] == sid:
-            merged[-1] = (sid, merged[-1][1], b)
-        else:
-            merged.append((sid, a, b))
-    return Segmentation(labels, outlier, merged, cost)
-
-
-def _named_state(table, features, state, pose):
-    """(contact set, feature) of a segment, a c-space vertex named by all contacts that hold there.
-
-    Several candidate sets define the same c-space vertex (a peg seated in a corner is
-    {ee, ee}, and also {ee, ve} of one end vertex on the floor); the reduced contact set
-    of formats.md is the set of every contact holding at that configuration.
-    """
-    feat = features.get(state)
-    if feat.dimension != 0:
-        return state, feat
-    q = feat.project(np.asarray(pose, dtype=float)[None])
-    exact = frozenset(true_contacts(table, q, eps=VERTEX_CONTACT_EPS)[0])
-    if exact != state and state <= _implied(table, exact):
-        try:
-            full = features.get(exact)
-        except InfeasibleContactSet:
-            return state, feat
-        if full.dimension == 0 and np.allclose(full.project(q), q, atol=1e-9):
-            return exact, full
-    return state, feat
-
-
-def _implied(table, contacts):
-    """A reduced contact set together with the contacts its ee and vv contacts imply."""
-    out = set(contacts)
-    for c in contacts:
-        if c.kind == "ee":
-            mv, fv = table.moving_edge_vertices(c.moving), table.fixed_edge_vertices(c.fixed)
-            out |= {Contact("ve", v, c.fixed) for v in mv} | {Contact("ev", c.moving, v) for v in fv}
-        elif c.kind == "vv":
-            out |= {Contact("ve", c.moving, e) for e in table.fixed_vertex_edges(c.fixed)}
-            out |= {Contact("ev", e, c.fixed) for e in table.moving_vertex_edges(c.moving)}
-    return frozenset(out)
 
 
 def _place_transitions(table, features, segments, t, poses, outlier):
@@ -546,96 +385,3 @@ def contacts_from_json(items):
     return frozenset(Contact.from_json(d) for d in items)
 
 
-@dataclass
-class FrameUpdate:
-    """What the incremental modeler knows after one more observation."""
-
-    index: int
-    detected: frozenset  # reduced contact set of conditions (1)-(3) at this frame
-    state: frozenset  # the provisional selected contact set of this frame
-    runs: list  # provisional segments so far: [(contact set, first, last)]
-
-
-class IncrementalModeler:
-    """Segmentation while a demonstration runs; ``finish()`` equals ``build_model`` exactly.
-
-    Each new frame is detected; its candidate sets are shared with the ``window`` frames
-    before it (as offline), whose candidate lists just grew, and those are rescored. Once
-    a frame is ``window`` frames old its costs are final and equal to the offline ones, so
-    the provisional Viterbi path converges to the offline one (before the boundary
-    refinement, which needs the frames on both sides of a boundary).
-    """
-
-    def __init__(self, scene, params=None):
-        self.scene = scene
-        self.params = params or ModelParams.for_scene(scene)
-        self.table, self.features = scene_features(scene)
-        self.t, self.poses, self.detected, self.frame_sets = [], [], [], []
-        self.states = [FREE]
-        self.costs = {}  # frame -> {state id: cost}
-
-    def add(self, t, pose):
-        from apo_contacts.contacts import reduce_contacts
-        from apo_cspace.segment import cost_matrix, viterbi
-        from apo_cspace.select import candidate_sets, score_set
-
-        if self.t and not t > self.t[-1]:
-            raise ValueError(f"observation time {t} is not after {self.t[-1]}")
-        pose = np.asarray(pose, dtype=float).reshape(3)
-        if not np.all(np.isfinite(pose)):
-            raise ValueError("observation pose is not finite")
-        i = len(self.t)
-        self.t.append(float(t))
-        self.poses.append(pose)
-        pairs = detect_pairs(self.table, pose[None], self.scene.tolerances)[0]
-        self.detected.append(reduce_contacts(pairs, self.table))
-        w = self.params.window
-        sets = candidate_sets(pairs, self.table, self.params.selection.max_contacts, self.features.reduce_memo)
-        self.frame_sets.append({FREE})
-        for j in range(max(0, i - w), i):
-            self.frame_sets[i] |= self._own_sets[j]
-        self._own_sets = getattr(self, "_own_sets", []) + [sets]
-        for j in range(max(0, i - w), i + 1):
-            self.frame_sets[j] |= sets
-        qq = np.asarray(self.poses)
-        for j in range(max(0, i - w), i + 1):
-            row = self.costs.setdefault(j, {})
-            for cs in self.frame_sets[j]:
-                keep, cost, _ = score_set(self.table, self.features, cs, qq[j][None], self.params.selection)
-                if cs not in self.states and keep[0]:
-                    self.states.append(cs)
-                if cs in self.states:
-                    sid = self.states.index(cs)
-                    if keep[0]:
-                        row[sid] = float(cost[0])
-                    else:
-                        row.pop(sid, None)
-        cands = self._candidates()
-        steps = _transition_steps(self.table, self.features, cands.states)
-        labels = viterbi(cost_matrix(cands, i + 1), self.params.segmentation, steps)
-        runs, start = [], 0
-        for k in range(1, i + 2):
-            if k == i + 1 or labels[k] != labels[start]:
-                state = _named_state(self.table, self.features, cands.states[labels[start]], qq[start])[0]
-                runs.append((state, start, k - 1))
-                start = k
-        return FrameUpdate(i, self.detected[i], runs[-1][0], runs)
-
-    def _candidates(self):
-        """The scores so far as select.Candidates, states in the offline order (same ids, same ties)."""
-        from apo_cspace.select import Candidates, state_order
-
-        used = {sid for row in self.costs.values() for sid in row}  # as offline: only states scored somewhere
-        order = sorted(used, key=lambda k: state_order(self.states[k]))
-        new_id = {old: new for new, old in enumerate(order)}
-        entries = [(f, new_id[sid], c) for f, row in self.costs.items() for sid, c in row.items()]
-        fi, st, co = (np.array(v) for v in zip(*entries, strict=True))
-        return Candidates([self.states[k] for k in order], st.astype(int), fi.astype(int), co, None)
-
-    def finish(self):
-        """The full model of everything added so far: equal to build_model on the same poses,
-        from the scores already computed frame by frame."""
-        if not self.t:
-            raise ValueError("no observations")
-        return build_model(self.scene, np.asarray(self.t), np.asarray(self.poses), self.params,
-                           candidates=self._candidates())

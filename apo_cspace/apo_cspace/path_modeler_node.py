@@ -11,7 +11,7 @@ built as soon as that observation has been handled (it may arrive after ``demo/e
 takes a shorter path). If it never comes, ``end_grace_s`` after the latest observation; with no
 ``demo/end`` at all, after ``quiet_period_s`` without an observation.
 
-Segments so far are apo_cspace.model.IncrementalModeler's provisional runs; its finish() is
+Segments so far are apo_cspace.incremental.IncrementalModeler's provisional runs; its finish() is
 build_model on the same observations, so the final model equals ``apo model`` offline.
 """
 
@@ -23,6 +23,7 @@ from apo_contacts.contacts import format_contact_set
 from apo_contacts.errors import InputError
 from apo_contacts.scene import load_scene
 from apo_cspace import model as core
+from apo_cspace.incremental import IncrementalModeler
 
 STEP_S = 0.005  # steady-clock check period of the end/quiet timers
 
@@ -104,7 +105,7 @@ def make_node():
 
         def publish_segments_so_far(self, stamp):
             if self.incremental is None:
-                self.incremental = core.IncrementalModeler(self.scene, self.params)
+                self.incremental = IncrementalModeler(self.scene, self.params)
             try:
                 update = self.incremental.add(self.t[-1], self.poses[-1])
             except ValueError as e:

@@ -117,7 +117,7 @@ def offline_build_ms(records):
     from rclpy.serialization import deserialize_message
 
     from apo_contacts.scene import scene_from_json
-    from apo_cspace.model import IncrementalModeler
+    from apo_cspace.incremental import IncrementalModeler
     from apo_msgs_py.cli_bag import poses_of
 
     scene_raw = [raw for name, _, _, raw in records if name == "/scene"][-1]

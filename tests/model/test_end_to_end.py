@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from apo_cspace.evaluate import score_model
-from apo_cspace.model import IncrementalModeler, ModelParams, build_model
+from apo_cspace.incremental import IncrementalModeler
+from apo_cspace.model import ModelParams, build_model
 from apo_cspace.synth import builtin_names, generate, load_builtin
 
 SIGMA_XY = 0.0005

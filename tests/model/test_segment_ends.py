@@ -15,7 +15,9 @@ import pytest
 
 from apo_contacts.contacts import Contact
 from apo_contacts.features import FeatureTable
-from apo_cspace.model import IncrementalModeler, ModelParams, _with_neighbour_states, build_model, scene_features
+from apo_cspace.incremental import IncrementalModeler
+from apo_cspace.model import ModelParams, build_model, scene_features
+from apo_cspace.resegment import with_neighbour_states
 from apo_cspace.segment import Segmentation, SegmentParams, segment_costs
 from apo_cspace.select import FREE, SelectionParams
 from apo_cspace.synth import generate, peg_in_hole_with_clearance
@@ -92,7 +94,7 @@ def test_run_without_its_neighbours_contact_is_scored_for_it(scene):
     params = ModelParams(selection=SelectionParams(sigma=SIGMA_XY), segmentation=SegmentParams())
     seg = segment_costs(cost, params.segmentation)
     assert [r[0] for r in seg.runs] == [2, 1]
-    done = _with_neighbour_states(seg, states, table, features, q, params)
+    done = with_neighbour_states(seg, states, table, features, q, params)
     assert isinstance(done, Segmentation)
     assert done.runs == [(2, 0, n - 1)]
 

@@ -14,9 +14,11 @@ import pytest
 
 from apo_contacts.contacts import Contact
 from apo_cspace.evaluate import score_model
-from apo_cspace.model import IncrementalModeler, ModelParams, _transition_steps, build_model, scene_features
+from apo_cspace.incremental import IncrementalModeler
+from apo_cspace.model import ModelParams, build_model, scene_features
 from apo_cspace.segment import SegmentParams, viterbi
 from apo_cspace.select import FREE
+from apo_cspace.states import state_steps
 from apo_cspace.synth import generate, load_builtin
 
 LEFT_CORNER = Contact("ev", "peg/e3", "left/v2")
@@ -30,7 +32,7 @@ LEFT_VERTEX = Contact("ve", "peg/v0", "left/e2")
 def _steps(states):
     scene, _ = load_builtin("peg-in-hole")
     table, features = scene_features(scene)
-    return _transition_steps(table, features, [frozenset(s) for s in states])
+    return state_steps(table, features, [frozenset(s) for s in states])
 
 
 def test_events_between_peg_in_hole_states():
