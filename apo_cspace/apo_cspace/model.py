@@ -34,7 +34,7 @@ from apo_cspace.pathclear import (
     unwrap_like,
 )
 from apo_cspace.pathfit import fit_chain, fit_on_feature, fit_pinned, pooled_noise
-from apo_cspace.resegment import relabel, with_neighbour_states
+from apo_cspace.resegment import connected, relabel, with_neighbour_states
 from apo_cspace.segment import SegmentParams, segment
 from apo_cspace.select import SelectionParams, score_candidates
 from apo_cspace.states import adjacency, named_state, state_steps, with_implied
@@ -180,6 +180,7 @@ def build_model(scene, t, poses, params=None, progress=None, candidates=None):
     steps = state_steps(table, features, cands.states)
     seg = segment(cands, n, params.segmentation, steps)
     seg = with_neighbour_states(seg, cands.states, table, features, poses, params, steps)
+    seg, steps = connected(seg, cands.states, table, features, poses, params, steps)
     window = n // params.boundary_frames if params.boundary_frames else 0
     transit = max(1, n // params.transit_frames) if params.transit_frames else 0
     adjacent = adjacency(table, features, cands.states, steps)

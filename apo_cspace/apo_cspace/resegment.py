@@ -1,10 +1,13 @@
-"""Second looks at a segmentation: the end runs scored for their neighbours' states, and the
-labels of frames whose run a moved boundary changed."""
+"""Second looks at a segmentation: the end runs scored for their neighbours' states, changes
+between states that cannot follow each other directly made through their common state, and
+the labels of frames whose run a moved boundary changed."""
 
 import numpy as np
 
+from apo_contacts.contacts import reduce_contacts
 from apo_cspace.segment import Segmentation, segment_costs
 from apo_cspace.select import score_set
+from apo_cspace.states import adjacency, state_steps, with_implied
 
 NEIGHBOUR_PASSES = 3
 
@@ -65,3 +68,47 @@ def relabel(seg, runs, states, table, features, sel_poses, sel_params, outlier_c
         else:
             merged.append((sid, a, b))
     return Segmentation(labels, outlier, merged, cost)
+
+
+CONNECT_PASSES = 4
+
+
+def connected(seg, states, table, features, poses, params, steps):
+    """The segmentation again where adjacent runs' states cannot follow each other directly.
+
+    A change of two contact events between states whose features do not meet (adjacency)
+    moves the part through their common contacts' state for a while (a peg seated in one
+    bottom corner of a hole crossing the floor to the other). The Viterbi path may still jump
+    it as if that took no time, when noise in a few frames favours the far state by more than
+    the two switches. Every such change out of either state is then forbidden (one c-space
+    vertex has several contact-set names, and the path would jump to the next name), the
+    frames of both runs are scored for the common state (``states`` grows when it is new), and
+    the segmentation is chosen again: it now pays for the crossing with frames of the common
+    state, or does not make it. Returns (segmentation, steps).
+    """
+    cost, steps = seg.cost, np.asarray(steps, dtype=float)
+    for _ in range(CONNECT_PASSES):
+        adjacent = adjacency(table, features, states, steps)
+        jumps = [(k, a, b) for k, ((a, *_), (b, *_)) in enumerate(zip(seg.runs, seg.runs[1:], strict=False))
+                 if not adjacent(a, b)]
+        if not jumps:
+            break
+        for k, a, b in jumps:
+            for end in (a, b):
+                far = [x for x in range(len(states)) if x != end and not adjacent(end, x)]
+                steps[end, far] = steps[far, end] = np.inf
+            common = reduce_contacts(with_implied(table, states[a]) & with_implied(table, states[b]), table)
+            if common not in states:
+                states.append(common)
+                cost = np.column_stack([cost, np.full(len(cost), np.inf)])
+                grown = state_steps(table, features, states).astype(float)
+                grown[: len(steps), : len(steps)] = steps  # the forbidden changes stay forbidden
+                steps = grown
+            sid = states.index(common)
+            first, last = seg.runs[k][1], seg.runs[k + 1][2]
+            idx = first + np.flatnonzero(~np.isfinite(cost[first : last + 1, sid]))
+            if len(idx):
+                keep, c, _ = score_set(table, features, common, poses[idx], params.selection)
+                cost[idx, sid] = np.where(keep, c, np.inf)
+        seg = segment_costs(cost, params.segmentation, steps)
+    return seg, steps

@@ -82,3 +82,18 @@ def test_tight_hole_runs_stay_on_the_right_wall(seed, accuracy):
     again = inc.finish()
     assert [s.state for s in again.segments] == [s.state for s in model.segments]
     np.testing.assert_array_equal(again.corrected, model.corrected)
+
+
+@pytest.mark.parametrize("name", ["peg-in-hole", "peg-in-hole-tilted"])
+def test_a_seated_peg_does_not_jump_to_the_other_bottom_corner(name):
+    """400 frames, seed 24: the last 3 frames' noise favoured the left bottom corner's vertex by
+    0.6 more than the two switches of a direct jump from the right one, which takes no time
+    only if the two vertices met. They do not (the peg would cross the floor): every direct
+    change between them and their other names is forbidden and the path must pay for frames
+    on the floor; it stays in the right corner."""
+    scene, motion = load_builtin(name)
+    demo = generate(scene, motion, np.random.default_rng(24), sigma_xy=0.0005, sigma_theta=math.radians(0.3), frames=400)
+    model = build_model(scene, demo.t, demo.observed, ModelParams.for_scene(scene))
+    score = score_model(scene, demo, model)
+    assert score.sequence_ok, [sorted(map(str, s)) for s in score.model_sequence[-2:]]
+    assert model.segments[-1].state == frozenset({FLOOR, RIGHT_FLUSH})
