@@ -18,6 +18,7 @@ from apo_contacts.contacts import reduce_contacts
 from apo_contacts.detect import detect_pairs, true_contacts
 from apo_contacts.scene import Tolerances
 from apo_cspace.features import InfeasibleContactSet
+from apo_cspace.features.base import unwrap_to
 from apo_cspace.nearest import nearest
 from apo_cspace.numeric import config_distance
 
@@ -33,15 +34,16 @@ CLEAR_SPLITS = 10
 def unwrap_like(q, ref):
     """q (..., 3) with theta moved by whole turns to the branch of ref (..., 3)."""
     q = q.copy()
-    q[..., 2] += 2 * np.pi * np.round((ref[..., 2] - q[..., 2]) / (2 * np.pi))
+    q[..., 2] = unwrap_to(q[..., 2], ref[..., 2])
     return q
 
 
 def interval_depth(table, q, step=CLEAR_STEP):
     """Deepest penetration (m) along each interval (M - 1,) of the piecewise-linear path q (M, 3).
 
-    The executor's notion (apo_execution.validate.densify): configurations on the straight
-    interval at most ``step`` apart in the rho-weighted metric, both ends included.
+    The executor's notion (apo_execution.validate.densify, both by interval_samples):
+    configurations on the straight interval at most ``step`` apart in the rho-weighted metric,
+    both ends included.
     """
     q = np.asarray(q, dtype=float)
     if len(q) < 2:
@@ -55,14 +57,21 @@ def interval_depth(table, q, step=CLEAR_STEP):
     near = np.flatnonzero(clear[:-1] + clear[1:] <= sweep)
     if not len(near):
         return out
-    d = d[near]
-    length = np.sqrt(d[:, 0] ** 2 + d[:, 1] ** 2 + (table.m_radius * d[:, 2]) ** 2)
-    n = np.maximum(1, np.ceil(length / step).astype(int))
-    owner = np.repeat(np.arange(len(d)), n + 1)
-    frac = (np.arange(len(owner)) - np.repeat(np.cumsum(n + 1) - (n + 1), n + 1)) / n[owner]
-    depth = penetration_depth(table, q[near][owner] + frac[:, None] * d[owner])
-    np.maximum.at(out, near[owner], depth)
+    pts, owner = interval_samples(q[near], d[near], step, table.m_radius)
+    np.maximum.at(out, near[owner], penetration_depth(table, pts))
     return out
+
+
+def interval_samples(start, delta, step, rho, both_ends=True):
+    """Configurations on straight intervals start -> start + delta (K, 3), at most ``step`` apart
+    in the rho-weighted metric, and the interval (index into K) each lies on: both ends of every
+    interval, or only its start (``both_ends`` False: consecutive intervals of one path)."""
+    length = np.sqrt(delta[:, 0] ** 2 + delta[:, 1] ** 2 + (rho * delta[:, 2]) ** 2)
+    n = np.maximum(1, np.ceil(length / step).astype(int))
+    per = n + 1 if both_ends else n
+    owner = np.repeat(np.arange(len(delta)), per)
+    frac = (np.arange(len(owner)) - np.repeat(np.cumsum(per) - per, per)) / n[owner]
+    return start[owner] + frac[:, None] * delta[owner], owner
 
 
 def interval_depth_many(table, paths, step=CLEAR_STEP):

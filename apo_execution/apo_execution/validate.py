@@ -9,6 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from apo_contacts.features import FeatureTable
+from apo_cspace.pathclear import interval_samples
 from apo_execution.geometry import penetration_depth
 from apo_execution.trajectory import parametrize
 
@@ -81,10 +82,5 @@ def validate(scene, path, config, table=None):
 def densify(q, step, rho):
     """Configurations along the piecewise-linear path q (n, 3) at most ``step`` apart (rho-weighted
     metric), and the index of the interval (its first sample) each comes from."""
-    d = np.diff(q, axis=0)
-    length = np.sqrt(d[:, 0] ** 2 + d[:, 1] ** 2 + (rho * d[:, 2]) ** 2)
-    n = np.maximum(1, np.ceil(length / step).astype(int))
-    owner = np.repeat(np.arange(len(d)), n)
-    frac = np.concatenate([np.arange(k) / k for k in n])
-    pts = q[owner] + frac[:, None] * d[owner]
+    pts, owner = interval_samples(q[:-1], np.diff(q, axis=0), step, rho, both_ends=False)
     return np.vstack([pts, q[-1:]]), np.concatenate([owner, [len(q) - 1]])
