@@ -23,6 +23,7 @@ from apo_contacts.detect import detect_pairs
 from apo_contacts.features import FeatureTable
 from apo_cspace.boundary import drop_transit_runs, refine_boundaries
 from apo_cspace.features import FeatureCache
+from apo_cspace.features.base import unwrap_to
 from apo_cspace.intersect import transition_point
 from apo_cspace.nearest import nearest
 from apo_cspace.numeric import config_distance
@@ -225,7 +226,7 @@ def _place_transitions(table, features, segments, t, poses, outlier):
     smooth, terms, idxs, spaces = [], [], [], []
     last = len(segments) - 1
     for k, s in enumerate(segments):
-        idx = np.array([i for i in range(s.first, s.last + 1) if not outlier[i]] or [s.first])
+        idx = _inliers(s, outlier)
         curve = fit_on_feature(s.feature, t[idx], poses[idx], t[s.first], t[s.last], rest=_end_rule(k, last))
         smooth.append(curve(t[s.first : s.last + 1])[0])
         terms.append(curve.terms)
@@ -256,6 +257,11 @@ def _place_transitions(table, features, segments, t, poses, outlier):
         a.t_end, b.t_start = tau, tau
         a.transition_info = dict(info, t=tau)
     return noise
+
+
+def _inliers(s, outlier):
+    """Indices of a segment's observations that are not outliers (its first one if none is)."""
+    return np.array([i for i in range(s.first, s.last + 1) if not outlier[i]] or [s.first])
 
 
 def _end_rule(k, last):
@@ -360,15 +366,15 @@ def _fit_segments(table, features, segments, t, poses, outlier, noise=None):
 def _segment_curve(s, t, poses, outlier, noise):
     """(on_curve(times) -> (M, 3) on the branch of the observations, dense sample times) of a
     segment's pinned fit; ``on_curve.bare`` is the curve without that unwrapping."""
-    idx = np.array([i for i in range(s.first, s.last + 1) if not outlier[i]] or [s.first])
+    idx = _inliers(s, outlier)
     times = np.concatenate([[s.t_start], t[s.first : s.last + 1], [s.t_end]])
     dense = np.unique(np.concatenate([times, 0.5 * (times[:-1] + times[1:])]))
     curve = fit_on_feature(s.feature, t[idx], poses[idx], s.t_start, s.t_end, s.start, s.end, noise=noise)
 
     def on_curve(tt, raw=None):
-        raw = curve(tt)[0] if raw is None else raw  # raw: curve(tt) when already evaluated
-        ref = np.interp(tt, t[idx], poses[idx, 2])
-        return unwrap_like(raw, np.stack([ref, ref, ref], axis=1))
+        q = (curve(tt)[0] if raw is None else raw).copy()  # raw: curve(tt) when already evaluated
+        q[:, 2] = unwrap_to(q[:, 2], np.interp(tt, t[idx], poses[idx, 2]))
+        return q
 
     on_curve.bare = lambda tt: curve(tt)[0]
     return on_curve, dense

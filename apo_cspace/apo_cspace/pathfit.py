@@ -41,10 +41,11 @@ def fit_pinned(t, u, t0, t1, start=None, end=None, rest="auto", noise=None):
 
     ``noise`` = (variance (d,), degrees of freedom): the observation noise per coordinate
     estimated from more data than this segment (pooled_noise of the demonstration's
-    segments). With it the models are compared by Mallows' C_p (_choose_known) rather
-    than by this fit's own residual, which on a short segment is itself noisy (a free fit
-    that happens to follow the noise closely rejected true rests). ``curve.rss`` and ``curve.df`` (per coordinate) are the chosen fit's
-    residual sum of squares and degrees of freedom, for pooling.
+    segments). With it the models are compared by the small-sample-corrected Akaike
+    criterion with that variance (_choose_known) rather than by this fit's own residual,
+    which on a short segment is itself noisy (a free fit that happens to follow the noise
+    closely rejected true rests). ``curve.rss`` and ``curve.df`` (per coordinate) are the
+    chosen fit's residual sum of squares and degrees of freedom, for pooling.
     """
     t = np.asarray(t, dtype=float)
     u = np.asarray(u, dtype=float)

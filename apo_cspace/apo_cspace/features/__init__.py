@@ -8,6 +8,7 @@ applicable branches (two theta* of a parallel pair) returns the best one with th
 ``feature.alternatives``; ``nearest_branch(feature, poses)`` picks the one the data lie on.
 """
 
+from apo_contacts.contacts import format_contact_set
 from apo_cspace.features.base import Feature, InfeasibleContactSet, nearest_branch
 from apo_cspace.features.edges import FixedThetaLine, ThetaEdge
 from apo_cspace.features.facets import Facet
@@ -83,7 +84,7 @@ class FeatureCache:
         for c in sorted(key):
             hit = self._store.get(key - {c})
             if isinstance(hit, InfeasibleContactSet):
-                return InfeasibleContactSet(f"{{{', '.join(str(x) for x in sorted(key))}}}: without {c} already: {hit}")
+                return InfeasibleContactSet(f"{format_contact_set(key)}: without {c} already: {hit}")
         return None
 
     def __len__(self):
