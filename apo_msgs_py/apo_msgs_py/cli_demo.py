@@ -27,6 +27,7 @@ FINAL_STATES = ("done", "refused", "stopped", "failed")
 PROGRESS_EVERY = 8  # observations between progress lines
 MAX_STATE_LINES = 12
 MATCH_TIMEOUT_S = 60.0  # node start-up (imports) on a loaded 2-core machine takes several seconds
+POSE_TOPIC = "/" + topics.logged_pose("peg").name  # the observations of a pose bag
 
 
 def register(parser):
@@ -55,7 +56,7 @@ class Monitor:
         sub(topics.MODEL_JSON.msg_class(), "/model/json", self.on_model, topics.MODEL_JSON.qos_profile())
         sub(topics.EXECUTOR_STATUS.msg_class(), "/executor/status", self.on_status, topics.EXECUTOR_STATUS.qos_profile())
         pose = topics.logged_pose("peg")
-        sub(pose.msg_class(), "/" + pose.name, self.on_pose, pose.qos_profile())
+        sub(pose.msg_class(), POSE_TOPIC, self.on_pose, pose.qos_profile())
 
     def matched(self):
         """True once the monitor's contact-set reader has matched a publisher."""
@@ -177,10 +178,10 @@ def run(args):
     if mon.model is None:
         print(f"apo demo: error: no model within {args.timeout:g} s; nothing written", file=sys.stderr)
         return 1
-    logged = _logged_count(bag)
+    observed = _logged_poses(bag)
     modeled = len(mon.model.get("observations", []))
-    if modeled != logged:
-        print(f"apo demo: error: the graph modeled {modeled} of the bag's {logged} observations "
+    if modeled != len(observed[0]):
+        print(f"apo demo: error: the graph modeled {modeled} of the bag's {len(observed[0])} observations "
               f"({len(mon.contacts)} contact sets seen); nothing written", file=sys.stderr)
         return 1
     lat = [1e3 * (c["rx"] - mon.t0) for c in mon.contacts]
@@ -188,28 +189,29 @@ def run(args):
               "model after last pose ms": f"{1e3 * (mon.model_rx - mon.last_pose_rx):.1f}" if mon.last_pose_rx else "n/a",
               "replay wall s": f"{(max(lat) - min(lat)) * 1e-3:.3f}" if lat else "n/a"}
     lines = summary_lines(bag, mon, scene_json.get("name", "?"), timing)
-    _write_outputs(out, bag, scene_json, mon, lines, launcher.procs)
+    _write_outputs(out, observed, scene_json, mon, lines, launcher.procs)
     print("\n".join(lines), flush=True)
     print(f"apo demo: wrote {out}/ (model.json, observations.csv, scene.json, pictures, summary.txt, logs/)")
     return 0
 
 
-def _logged_count(bag):
-    """Number of logged pose messages in the bag (the observations the graph should model)."""
-    return sum(1 for _ in bagio.read_bag(bag, ["/logged/peg/pose"]))
+def _logged_poses(bag):
+    """(t (N,), poses (N, 3)) of the bag's logged poses: the observations the graph should model."""
+    from apo_msgs_py.cli_bag import poses_of
+
+    return poses_of(bagio.read_bag(bag, [POSE_TOPIC]), POSE_TOPIC)
 
 
-def _write_outputs(out, bag, scene_json, mon, lines, procs):
+def _write_outputs(out, observed, scene_json, mon, lines, procs):
     from apo_contacts.scene import scene_from_json
     from apo_cspace.io import write_observations
-    from apo_msgs_py.cli_bag import poses_of
 
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
     try:
         (tmp / "model.json").write_text(json.dumps(mon.model, indent=1) + "\n")
         (tmp / "scene.json").write_text(json.dumps(scene_json, indent=1) + "\n")
-        t, poses = poses_of(bagio.read_bag(bag, ["/logged/peg/pose"]), "/logged/peg/pose")
+        t, poses = observed
         write_observations(str(tmp / "observations.csv"), t, poses)
         if mon.status is not None:
             (tmp / "execution.json").write_text(json.dumps({"state": mon.status["state"], **mon.status["fields"]},
