@@ -16,6 +16,8 @@ import weakref
 import numpy as np
 import shapely
 
+from apo_contacts.polygons import ccw, convex_pieces, is_convex
+
 COLLISION_TOL = 1e-6  # m; formats.md: no penetration beyond numerical noise
 AREA_EPS = 1e-14  # m^2; overlap areas below this are touching, not crossing
 # Poses whose overlap with the fixed parts is provably below this area (separating axes, in
@@ -40,7 +42,7 @@ class _Shapes:
         self.moving = moving
         shapely.prepare(moving)
         self.m_a, self.m_b = _segments([moving.exterior])
-        self.m_radius_sq = float(np.max(np.sum(np.asarray(table.mv) ** 2, axis=1))) * (1 + 1e-9)
+        self.m_radius_sq = table.m_radius**2 * (1 + 1e-9)  # the part lies in this disk
         self.sat = _separation_setup(table.mv, [b.polygon for b in table.scene.fixed])
 
 
@@ -57,86 +59,6 @@ def _shapes(table):
     return s
 
 
-def _ccw(ring):
-    """Vertices (n, 2) of a ring without a repeated end, counter-clockwise."""
-    ring = np.asarray(ring, dtype=float)
-    if len(ring) > 1 and np.array_equal(ring[0], ring[-1]):
-        ring = ring[:-1]
-    area2 = np.sum(ring[:, 0] * np.roll(ring[:, 1], -1) - np.roll(ring[:, 0], -1) * ring[:, 1])
-    return ring if area2 >= 0 else ring[::-1]
-
-
-def _convex(ring):
-    e = np.roll(ring, -1, axis=0) - ring
-    return bool(np.all(e[:, 0] * np.roll(e[:, 1], -1) - e[:, 1] * np.roll(e[:, 0], -1) >= 0))
-
-
-def _ears(ring):
-    """Index triangles [(i, j, k)] tiling a simple ccw polygon (ear clipping, the smallest ear
-    first: small features such as teeth come off as their own triangles, the body stays whole;
-    a straight-through vertex they leave behind is dropped)."""
-    idx, out = list(range(len(ring))), []
-    while len(idx) > 3:
-        p = ring[idx]
-        a, c = np.roll(p, 1, axis=0), np.roll(p, -1, axis=0)
-        area2 = _cross(p - a, c - a)
-        straight = np.flatnonzero((area2 == 0.0) & (np.sum((p - a) * (c - p), axis=1) > 0))
-        if len(straight):
-            del idx[int(straight[0])]
-            continue
-        cand = np.flatnonzero(area2 > 0)  # convex corners
-        tri = np.stack([a[cand], p[cand], c[cand]], axis=1)  # (K, 3, 2)
-        edge = np.roll(tri, -1, axis=1) - tri
-        rel = p[None, :, None, :] - tri[:, None, :, :]  # (K, m, 3, 2): every point from each corner
-        inside = np.all(edge[:, None, :, 0] * rel[..., 1] - edge[:, None, :, 1] * rel[..., 0] >= 0, axis=2)
-        corner = np.any(np.all(p[None, :, None, :] == tri[:, None, :, :], axis=3), axis=2)  # the ear's own points
-        ears = cand[~np.any(inside & ~corner, axis=1)]
-        if not len(ears):
-            raise ValueError("polygon is not simple")
-        k = int(ears[np.argmin(area2[ears])])
-        out.append([idx[k - 1], idx[k], idx[(k + 1) % len(idx)]])
-        del idx[k]
-    return out + [list(idx)]
-
-
-def _cross(u, v):
-    return u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]
-
-
-def _convex_pieces(ring):
-    """Convex pieces [(k, 2)] tiling a simple ccw polygon: its ear triangles, merged across each
-    shared diagonal while the union stays convex (Hertel-Mehlhorn). Few pieces with tight boxes
-    keep the separating-axis test cheap where a polygon has many vertices far from contact."""
-    pieces = _ears(ring)
-    merged = True
-    while merged:
-        merged = False
-        for a in range(len(pieces)):
-            for b in range(a + 1, len(pieces)):
-                union = _union_across_diagonal(pieces[a], pieces[b])
-                if union is not None and _convex(ring[union]):
-                    pieces[a] = union
-                    del pieces[b]
-                    merged = True
-                    break
-            if merged:
-                break
-    return [ring[p] for p in pieces]
-
-
-def _union_across_diagonal(pa, pb):
-    """The ccw index ring of pieces pa and pb joined along an edge they share (i -> j in pa,
-    j -> i in pb), or None when they share none."""
-    for k in range(len(pa)):
-        i, j = pa[k], pa[(k + 1) % len(pa)]
-        for m in range(len(pb)):
-            if pb[m] == j and pb[(m + 1) % len(pb)] == i:
-                a = pa[k + 1 :] + pa[: k + 1]  # j ... i
-                b = pb[m + 1 :] + pb[: m + 1]  # i ... j
-                return a + b[1:-1]
-    return None
-
-
 def _outward(ring):
     """Unit outward normals (n, 2) of a ccw ring's edges and the support value of each (n,)."""
     e = np.roll(ring, -1, axis=0) - ring
@@ -147,17 +69,16 @@ def _outward(ring):
 def _separation_setup(moving, fixed_polygons):
     """Constant data of _separated, or None when the moving polygon is not convex.
 
-    The fixed polygons are split into convex pieces (non-convex ones into triangles), padded
-    to equal vertex and edge counts by repeating their first vertex / edge.
+    The fixed polygons are split into convex pieces (polygons.convex_pieces), padded to equal
+    vertex and edge counts by repeating their first vertex / edge.
     """
-    m = _ccw(moving)
-    if not _convex(m):
+    m = ccw(moving)
+    if not is_convex(m):
         return None
     pieces = []
     for poly in fixed_polygons:
-        ring = _ccw(poly)
         try:
-            pieces += [ring] if _convex(ring) else _convex_pieces(ring)
+            pieces += convex_pieces(poly)
         except ValueError:  # no ear found (collinear runs): leave every pose to GEOS
             return None
     size = max(len(p) for p in pieces)

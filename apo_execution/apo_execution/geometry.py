@@ -1,46 +1,8 @@
-"""Planar geometry for the simulation: convex decomposition and path penetration depth."""
+"""Planar geometry for the simulation: placing polygons and path penetration depth
+(the convex decomposition of its collision shapes is apo_contacts.polygons.convex_pieces)."""
 
 import numpy as np
 import shapely
-
-CONVEX_TOL = 1e-12  # relative area slack when testing a merged piece for convexity
-
-
-def convex_pieces(polygon):
-    """Split a simple CCW polygon (n, 2) into convex CCW polygons (list of (k, 2) arrays).
-
-    Constrained Delaunay triangles merged greedily across shared diagonals while the union
-    stays convex (Hertel-Mehlhorn): at most 4x the optimal number of pieces.
-    """
-    poly = shapely.Polygon(np.asarray(polygon, dtype=float))
-    if _is_convex(poly):
-        return [np.asarray(polygon, dtype=float)]
-    pieces = list(shapely.get_parts(shapely.constrained_delaunay_triangles(poly)))
-    merged = True
-    while merged:
-        merged = False
-        for i in range(len(pieces)):
-            for j in range(i + 1, len(pieces)):
-                if pieces[i].intersection(pieces[j]).length <= 0:
-                    continue  # no shared edge
-                u = shapely.union(pieces[i], pieces[j])
-                if u.geom_type == "Polygon" and _is_convex(u):
-                    pieces[i] = shapely.normalize(u)
-                    del pieces[j]
-                    merged = True
-                    break
-            if merged:
-                break
-    return [_ccw_coords(p) for p in pieces]
-
-
-def _is_convex(poly):
-    return poly.convex_hull.area <= poly.area * (1 + CONVEX_TOL) + 1e-18
-
-
-def _ccw_coords(poly):
-    poly = shapely.orient_polygons(shapely.simplify(poly, 0.0))
-    return np.asarray(poly.exterior.coords)[:-1]
 
 
 def place(polygon, pose):

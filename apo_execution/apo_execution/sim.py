@@ -33,8 +33,8 @@ with _quiet_fds():
     import pybullet
     from pybullet_utils.bullet_client import BulletClient
 
+from apo_contacts.polygons import convex_pieces  # noqa: E402
 from apo_execution.config import GantryLimits, SimSettings  # noqa: E402
-from apo_execution.geometry import convex_pieces  # noqa: E402
 
 JOINT_NAMES = ("gantry_x", "gantry_y", "gantry_theta")
 GRAVITY = (0.0, 0.0, -9.81)

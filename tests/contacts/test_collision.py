@@ -195,15 +195,15 @@ def test_convex_pieces_keep_a_toothed_block_whole():
     each is convex, and the teeth come off alone (ear clipping of the smallest ear first,
     then Hertel-Mehlhorn merging), so only the body's piece reaches the block's contact side
     (the plain ear fan gave 16 of 17 slivers reaching it, each tested at every pose)."""
-    from apo_contacts.collision import _ccw, _convex, _convex_pieces
+    from apo_contacts.polygons import ccw, convex_pieces, is_convex
 
     side = [[-0.1 - 0.002 * (j % 2 == 0), y] for j, y in enumerate(np.linspace(0.0, -0.05, 34)[1:-1])]
-    ring = _ccw(np.array([[-0.1, -0.05], [-0.01, -0.05], [-0.01, 0.0], [-0.1, 0.0], *side]))
-    pieces = _convex_pieces(ring)
+    ring = ccw(np.array([[-0.1, -0.05], [-0.01, -0.05], [-0.01, 0.0], [-0.1, 0.0], *side]))
+    pieces = convex_pieces(ring)
     union = shapely.union_all([shapely.Polygon(p) for p in pieces])
     assert union.symmetric_difference(shapely.Polygon(ring)).area < 1e-12
     assert abs(sum(shapely.Polygon(p).area for p in pieces) - shapely.Polygon(ring).area) < 1e-12  # no overlaps
-    assert all(_convex(p) for p in pieces)
+    assert all(is_convex(p) for p in pieces)
     assert sum(1 for p in pieces if p[:, 0].max() > -0.05) == 1
     assert len(pieces) == 17  # 16 teeth and the body
 
@@ -211,16 +211,16 @@ def test_convex_pieces_keep_a_toothed_block_whole():
 @settings(max_examples=60, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1), n=st.integers(4, 24))
 def test_convex_pieces_tile_random_star_polygons(seed, n):
-    from apo_contacts.collision import _ccw, _convex, _convex_pieces
+    from apo_contacts.polygons import ccw, convex_pieces, is_convex
 
     rng = np.random.default_rng(seed)
     angle = np.sort(rng.uniform(0, 2 * np.pi, n))
     radius = rng.uniform(0.3, 1.0, n)
-    ring = _ccw(np.column_stack([radius * np.cos(angle), radius * np.sin(angle)]))
+    ring = ccw(np.column_stack([radius * np.cos(angle), radius * np.sin(angle)]))
     poly = shapely.Polygon(ring)
     if not poly.is_valid or poly.area < 1e-3:
         return
-    pieces = _convex_pieces(ring)
-    assert all(_convex(p) for p in pieces)
+    pieces = convex_pieces(ring)
+    assert all(is_convex(p) for p in pieces)
     assert abs(sum(shapely.Polygon(p).area for p in pieces) - poly.area) < 1e-9
     assert shapely.union_all([shapely.Polygon(p) for p in pieces]).symmetric_difference(poly).area < 1e-9

@@ -14,9 +14,10 @@ from helpers import insertion_model, scene  # noqa: E402
 
 from apo_contacts.errors import InputError  # noqa: E402
 from apo_contacts.features import FeatureTable  # noqa: E402
+from apo_contacts.polygons import convex_pieces  # noqa: E402
 from apo_execution.config import ExecConfig  # noqa: E402
 from apo_execution.execute import Execution, execute  # noqa: E402
-from apo_execution.geometry import convex_pieces, penetration_depth  # noqa: E402
+from apo_execution.geometry import penetration_depth  # noqa: E402
 from apo_execution.modelio import model_from_json  # noqa: E402
 from apo_execution.trajectory import parametrize  # noqa: E402
 
