@@ -1,7 +1,5 @@
 """The one error type for bad input, so every command reports it the same way."""
 
-import json
-
 
 class InputError(Exception):
     """Bad input: names the file, the place in it (line, field) and the problem.
@@ -13,7 +11,8 @@ class InputError(Exception):
     def __init__(self, source, where, problem):
         self.source = str(source)
         self.where = str(where) if where is not None else ""
-        self.problem = str(problem)
+        self.problem = " ".join(str(problem).split())  # one line, whatever the cause said
+        self.where = " ".join(self.where.split())
         super().__init__(str(self))
 
     def __str__(self):
@@ -22,14 +21,8 @@ class InputError(Exception):
 
 
 def read_json(path, what):
-    """Parse a JSON file; an unreadable or malformed one raises InputError naming the file
-    (``what`` says which kind of file, e.g. "scene file") and the line and column."""
-    try:
-        with open(path, encoding="utf-8") as f:
-            text = f.read()
-    except OSError as e:
-        raise InputError(path, None, f"cannot read {what} ({e.strerror})") from None
-    try:
-        return json.loads(text)
-    except json.JSONDecodeError as e:
-        raise InputError(path, f"line {e.lineno} column {e.colno}", f"malformed JSON ({e.msg})") from None
+    """Parse a JSON file; an unreadable, non-UTF-8 or malformed one raises InputError naming the
+    file (``what`` says which kind of file, e.g. "scene file") and the place (see inputs.files)."""
+    from apo_contacts.inputs.files import read_json as read
+
+    return read(path, what)

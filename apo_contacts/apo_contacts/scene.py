@@ -5,18 +5,20 @@ names, finite numbers, fixed parts that do not overlap) and raises ``InputError`
 the file, the field and the problem.
 """
 
-import math
 from dataclasses import dataclass, field, fields
 
 import numpy as np
 import shapely
 
 from apo_contacts.errors import InputError, read_json
+from apo_contacts.inputs.values import MAX_COORD_M, is_number
 
 # Default thresholds of the contact conditions (1)-(3), in metres / radians-ish (ee_angle
 # is the 1 + n1.n2 band, dimensionless). Users set them from their tracker's noise.
 DEFAULT_TOLERANCES = {"ve": 0.001, "vv": 0.001, "ee_angle": 0.02, "ee_offset": 0.001}
 DEFAULT_THICKNESS = 0.015  # extrusion height of the parts in 3-D (m), for rendering and simulation
+MAX_TOLERANCES = {"ve": 0.1, "vv": 0.1, "ee_angle": 2.0, "ee_offset": 0.1}  # beyond: everything touches
+MAX_THICKNESS_M = 10.0
 
 
 @dataclass(frozen=True)
@@ -98,16 +100,15 @@ def scene_from_json(data, source="<scene>"):
             raise InputError(source, "fixed" if i else "moving", f"object name {n!r} is not unique")
     tolerances = _tolerances(data.get("tolerances", {}), source)
     thickness = data.get("thickness", DEFAULT_THICKNESS)
-    if not _is_number(thickness) or not thickness > 0:
-        raise InputError(source, "thickness", "must be a positive number")
+    if not _is_number(thickness) or not 0 < thickness <= MAX_THICKNESS_M:
+        raise InputError(source, "thickness", f"must be a positive number of metres up to {MAX_THICKNESS_M:g}")
     _check_no_overlap(fixed, source)
     known = {"name", "moving", "fixed", "tolerances", "thickness"}
     extra = {k: v for k, v in data.items() if k not in known}
     return Scene(name, moving, fixed, tolerances, float(thickness), extra)
 
 
-def _is_number(v):
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+_is_number = is_number
 
 
 def _name(data, key, source, where):
@@ -130,6 +131,8 @@ def _body(data, source, where):
     for i, v in enumerate(poly):
         if not (isinstance(v, list) and len(v) == 2 and all(_is_number(c) for c in v)):
             raise InputError(source, f"{pw}[{i}]", "vertex must be [x, y] with two finite numbers")
+        if max(abs(c) for c in v) > MAX_COORD_M:
+            raise InputError(source, f"{pw}[{i}]", f"vertex lies beyond {MAX_COORD_M:g} m of the origin")
     pts = np.array(poly, dtype=float)
     check_polygon(pts, source, pw)
     return Body(name, pts)
@@ -162,8 +165,8 @@ def _tolerances(data, source):
     for key, v in data.items():
         if key not in DEFAULT_TOLERANCES:
             continue  # extra keys are allowed by the format
-        if not _is_number(v) or v <= 0:
-            raise InputError(source, f"tolerances.{key}", "must be a positive finite number")
+        if not _is_number(v) or not 0 < v <= MAX_TOLERANCES[key]:
+            raise InputError(source, f"tolerances.{key}", f"must be a positive number up to {MAX_TOLERANCES[key]:g}")
         values[key] = float(v)
     return Tolerances(**values)
 

@@ -1,9 +1,11 @@
 """``apo execute``: validate a model's path and run it on the simulated gantry (offline)."""
 
+import math
 import os
 
 from apo_contacts.errors import InputError
 from apo_contacts.features import FeatureTable
+from apo_contacts.outputs import all_or_none, check_output, check_output_dir
 from apo_contacts.scene import load_scene
 from apo_cspace.io import write_json
 from apo_execution.config import ExecConfig
@@ -22,30 +24,41 @@ def register(parser):
     parser.add_argument("--mode", choices=("position", "hybrid"), default="position",
                         help="position control, or hybrid (small force along the contact normals)")
     parser.add_argument("--speed-scale", type=float, default=1.0, help="fraction of the velocity limits (0, 1]")
+    parser.add_argument("--max-duration", type=float, default=ExecConfig.max_duration_s, metavar="S",
+                        help="refuse a trajectory longer than this many simulated seconds (default %(default)g)")
+    parser.add_argument("--allow-partial", action="store_true",
+                        help="run a model that covers only part of its demonstration (its coverage says so)")
     parser.set_defaults(func=run)
 
 
 def run(args):
-    if not 0 < args.speed_scale <= 1:
+    if not (math.isfinite(args.speed_scale) and 0 < args.speed_scale <= 1):
         raise InputError("--speed-scale", None, "must be in (0, 1]")
+    if not (math.isfinite(args.max_duration) and args.max_duration > 0):
+        raise InputError("--max-duration", None, "must be a positive number of seconds")
+    check_output(args.output, "execution result")
+    if args.frames:
+        check_output_dir(args.frames, "frames folder")
     scene = load_scene(args.scene)
     table = FeatureTable(scene)
-    path = load_model(args.model, table)
-    out_dir = os.path.dirname(os.path.abspath(args.output))
-    if not os.path.isdir(out_dir):
-        raise InputError(args.output, None, "output folder does not exist")
-    cfg = ExecConfig(mode=args.mode, speed_scale=args.speed_scale)
+    path = load_model(args.model, table, scene.name)
+    cfg = ExecConfig(mode=args.mode, speed_scale=args.speed_scale, max_duration_s=args.max_duration,
+                     allow_partial=args.allow_partial)
     result, frames = execute(scene, path, cfg, frame_times=N_FRAMES if args.frames else 0)
-    if args.frames and frames:
-        from apo_execution.render import write_filmstrip
+    if result["refused"]:  # the robot did not move; nothing is written
+        where, _, why = result["reason"].partition(": ")
+        raise InputError(args.model, where, "refused: " + why)
+    with all_or_none():
+        if args.frames and frames:
+            from apo_execution.render import write_filmstrip
 
-        os.makedirs(args.frames, exist_ok=True)
-        png = os.path.join(args.frames, "filmstrip.png")
-        write_filmstrip(frames, png, f"{scene.name}: {'success' if result['success'] else 'failure'}")
-        result["frames"] = png
-    write_json(args.output, result)
-    if result["refused"]:
-        raise InputError(args.model, result["reason"].split(":")[0], "refused: " + result["reason"].split(": ", 1)[-1])
+            png = os.path.join(args.frames, "filmstrip.png")
+            write_filmstrip(frames, png, f"{scene.name}: {'success' if result['success'] else 'failure'}")
+            result["frames"] = png
+        write_json(args.output, result)
+    if path.partial:
+        c = path.coverage
+        print(f"note: partial model ({c['observations']} of {c['expected']} observations), run as asked")
     status = "success" if result["success"] else ("jammed" if result["jammed"] else "failed")
     e = result["final_error"]
     print(f"{status}: final error {1e3 * e['position_m']:.3f} mm, {e['theta_rad']:.4f} rad; "

@@ -93,6 +93,8 @@ class ExecConfig:
     contact_standoff_m: float = 2e-5  # command samples in contact this far off the modeled surface
     speed_scale: float = 1.0  # fraction of the velocity limits the time parametrisation uses
     record_rate_hz: float = 50.0
+    max_duration_s: float = 600.0  # validation: a longer trajectory is refused (simulated seconds)
+    allow_partial: bool = False  # validation: run a model that covers part of its demonstration
 
     def with_(self, **kw):
         return replace(self, **kw)

@@ -1,7 +1,5 @@
 """Pictures of an execution: TinyRenderer frames and a Fig. 15-like filmstrip PNG."""
 
-import os
-import tempfile
 
 import numpy as np
 import pybullet
@@ -39,15 +37,10 @@ def write_filmstrip(frames, path, title=""):
     if title:
         fig.suptitle(title, fontsize=9)
     fig.tight_layout()
-    folder = os.path.dirname(os.path.abspath(path))
-    os.makedirs(folder, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(suffix=".png", dir=folder)
-    os.close(fd)
+    from apo_contacts.outputs import atomic_write
+
     try:
-        fig.savefig(tmp, dpi=100)
-        os.replace(tmp, path)
+        atomic_write(path, lambda f: fig.savefig(f, format="png", dpi=100), binary=True)
     finally:
         plt.close(fig)
-        if os.path.exists(tmp):
-            os.unlink(tmp)
     return path

@@ -1,4 +1,5 @@
-"""Validation of a path before any motion: limits, continuity, penetration, timing.
+"""Validation of a path before any motion: limits, continuity, penetration, agreement with its
+model (consistency.py), timing.
 
 ``validate(scene, path, config)`` returns ``(trajectory, None)`` when the robot may move,
 or ``(None, Refusal)`` naming the field and the reason. The robot never moves otherwise.
@@ -10,6 +11,7 @@ import numpy as np
 
 from apo_contacts.features import FeatureTable
 from apo_cspace.pathclear import interval_samples
+from apo_execution.consistency import check_consistency
 from apo_execution.geometry import penetration_depth
 from apo_execution.trajectory import parametrize
 
@@ -36,6 +38,10 @@ def validate(scene, path, config, table=None):
     if not np.all(np.isfinite(q)):
         i = int(np.flatnonzero(~np.all(np.isfinite(q), axis=1))[0])
         return None, Refusal(f"path[{i}]", "not a finite configuration")
+    if path.partial and not config.allow_partial:
+        c = path.coverage
+        return None, Refusal("coverage", f"the model covers {c['observations']} of {c['expected']} observations "
+                                         "of its demonstration (a partial model; allow it explicitly to run it)")
     names = ("x", "y", "theta")
     for j in range(3):
         out = np.flatnonzero((q[:, j] < lim["lower"][j]) | (q[:, j] > lim["upper"][j]))
@@ -64,7 +70,13 @@ def validate(scene, path, config, table=None):
         where = f"path[{i}]" if np.allclose(checks[worst], q[i]) else f"path[{i}..{i + 1}]"
         return None, Refusal(where, f"penetrates a fixed part by {1e3 * depth[worst]:.3f} mm "
                                     f"(tolerance {1e3 * tol.max_penetration_m:.3f} mm)")
+    mismatch = check_consistency(path, table)  # the path against its own model
+    if mismatch:
+        return None, Refusal(*mismatch)
     traj = parametrize(q, lim["max_velocity"], lim["max_acceleration"], config.speed_scale)
+    if not traj.duration <= config.max_duration_s:
+        return None, Refusal("path", f"the trajectory would take {traj.duration:.4g} s, more than the "
+                                     f"{config.max_duration_s:g} s limit (speed scale {config.speed_scale:g})")
     vmax = lim["max_velocity"] * (1 + LIMIT_SLACK)
     amax = lim["max_acceleration"] * (1 + LIMIT_SLACK)
     vel = traj.peak_velocity()

@@ -21,6 +21,7 @@ import numpy as np
 from apo_contacts.errors import InputError
 from apo_msgs_py.bag import rosbags_qos, topic_qos, typestore
 from apo_perception.camera import camera_info_fields, rig_from_camera_info
+from apo_perception.msgcheck import decode, image_array
 
 LEFT_IMAGE, RIGHT_IMAGE = "stereo/left/image_raw", "stereo/right/image_raw"
 LEFT_INFO, RIGHT_INFO = "stereo/left/camera_info", "stereo/right/camera_info"
@@ -31,6 +32,7 @@ IMAGE, INFO = "sensor_msgs/msg/Image", "sensor_msgs/msg/CameraInfo"
 POSE, STRING = "geometry_msgs/msg/PoseStamped", "std_msgs/msg/String"
 CLOCK_T = "rosgraph_msgs/msg/Clock"
 TRANSFORM = "geometry_msgs/msg/TransformStamped"
+TF_MESSAGE = "tf2_msgs/msg/TFMessage"
 
 
 def gt_topic(part):
@@ -222,12 +224,9 @@ class StereoBag:
         for topic, type_name, _, raw in reader.messages():
             topic = topic if topic == CLOCK or topic == TF_STATIC else topic.lstrip("/")
             if topic in (LEFT_IMAGE, RIGHT_IMAGE):
-                msg = ts.deserialize_cdr(raw, type_name)
+                msg = decode(ts, raw, type_name, IMAGE, self.path, topic)
                 t = stamp_seconds(msg.header.stamp)
-                try:
-                    img = image_from_msg(msg)
-                except ValueError as e:
-                    raise InputError(self.path, topic, str(e)) from None
+                img = image_array(msg, self.path, topic)
                 slot = pending.setdefault(t, {})
                 slot[topic] = img
                 if len(slot) == 2:
@@ -238,19 +237,21 @@ class StereoBag:
                     self.frames_read += 1
                     yield StereoFrame(t, slot[LEFT_IMAGE], slot[RIGHT_IMAGE])
             elif topic in (LEFT_INFO, RIGHT_INFO) and topic not in self._infos:
-                self._infos[topic] = info_fields(ts.deserialize_cdr(raw, type_name))
+                self._infos[topic] = info_fields(decode(ts, raw, type_name, INFO, self.path, topic))
             elif topic == SCENE and self.scene_json is None:
                 try:
-                    self.scene_json = json.loads(ts.deserialize_cdr(raw, type_name).data)
+                    self.scene_json = json.loads(decode(ts, raw, type_name, STRING, self.path, topic).data)
                 except json.JSONDecodeError as e:
                     raise InputError(self.path, "scene", f"scene topic is not JSON ({e.msg})") from None
+                if not isinstance(self.scene_json, dict):
+                    raise InputError(self.path, "scene", "scene topic is not a JSON object")
             elif topic in (TF_STATIC, EXTRINSIC):
-                msg = ts.deserialize_cdr(raw, type_name)
+                msg = decode(ts, raw, type_name, TF_MESSAGE if topic == TF_STATIC else TRANSFORM, self.path, topic)
                 for tr in msg.transforms if topic == TF_STATIC else [msg]:
                     if tr.header.frame_id.lstrip("/") == WORLD and tr.child_frame_id == LEFT_FRAME:
                         self._T_world_left = matrix_from_transform(tr.transform)
             elif topic.startswith("ground_truth/") and topic.endswith("/pose"):
-                msg = ts.deserialize_cdr(raw, type_name)
+                msg = decode(ts, raw, type_name, POSE, self.path, topic)
                 part = topic.split("/")[1]
                 self.ground_truth.setdefault(part, {})[stamp_seconds(msg.header.stamp)] = matrix_from_pose(msg.pose)
         self.damage = reader.damage

@@ -3,6 +3,7 @@
 import sys
 
 from apo_contacts.errors import InputError
+from apo_contacts.outputs import check_output
 from apo_contacts.scene import load_scene
 from apo_cspace.io import write_text
 from apo_perception.track import track_bag
@@ -19,6 +20,9 @@ def register(parser):
     parser.add_argument("--stereo", choices=("bm", "sgbm"), default=TrackerConfig.stereo_method,
                         help="disparity method (default %(default)s)")
     parser.add_argument("--quiet", "-q", action="store_true", help="no per-frame lines")
+    parser.add_argument("--allow-damaged", action="store_true",
+                        help="on a damaged bag, write the frames before the damage (exit 0, a warning) "
+                             "instead of refusing with nothing written")
     parser.set_defaults(func=run)
 
 
@@ -37,6 +41,7 @@ def run(args):
 
     warnings.simplefilter("always")
     warnings.showwarning = lambda msg, *a, **k: print(f"apo track: warning: {msg}", file=sys.stderr)
+    check_output(args.output, "observation CSV")  # before a minute of tracking, not after
     scene = load_scene(args.scene)
     config = TrackerConfig(stereo_method=args.stereo)
 
@@ -47,9 +52,13 @@ def run(args):
             print(f"t={r.t:.3f} {pose} fitness={q.fitness:.3f} points={q.points} {q.source}", flush=True)
 
     results, bag = track_bag(args.bag, scene, config, on_frame=show)
+    if bag.damage and not args.allow_damaged:
+        raise InputError(args.bag, None, f"{bag.damage}; {len(results)} frames before it were readable, "
+                                         "nothing written (--allow-damaged writes them)")
     write_text(args.output, csv_text(results))
     kept = sum(r.trusted for r in results)
     print(f"wrote {args.output}: {kept} of {len(results)} frames trusted")
     if bag.damage:
-        raise InputError(args.bag, None, f"{bag.damage}; the {len(results)} frames before it were tracked")
+        print(f"apo track: warning: {args.bag}: {bag.damage}; wrote the {len(results)} frames before it",
+              file=sys.stderr)
     return 0

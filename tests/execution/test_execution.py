@@ -161,7 +161,7 @@ def test_cli_execute_writes_result_and_refuses(tmp_path):
     # one error line (pybullet's import banner, printed by whichever module imports it first, aside)
     lines = [ln for ln in r.stderr.strip().splitlines() if not ln.startswith("pybullet build time")]
     assert r.returncode == 2 and len(lines) == 1 and lines[0].startswith("apo execute: error:") and "refused" in lines[0]
-    assert json.loads((tmp_path / "rb.json").read_text())["refused"]
+    assert not (tmp_path / "rb.json").exists()  # refused: the robot did not move, nothing written
     m = insertion_model()
     m["path"][5][3] = float("nan")
     (tmp_path / "nan.json").write_text(json.dumps(m))

@@ -36,10 +36,14 @@ def test_damaged_bag_tracks_frames_before_damage(short_bag, tmp_path, capsys, da
     else:  # garbage inside a middle chunk's compressed data
         mcap.write_bytes(data[:cut_at] + bytes(range(256)) * 64 + data[cut_at + 256 * 64 :])
     out = tmp_path / "obs.csv"
-    code = main(["track", "--bag", str(cut), "--scene", str(_scene_file(tmp_path, scene)), "-o", str(out), "-q"])
+    argv = ["track", "--bag", str(cut), "--scene", str(_scene_file(tmp_path, scene)), "-o", str(out), "-q"]
+    code = main(argv)
     err = capsys.readouterr().err.strip().splitlines()
-    assert code == 2
+    assert code == 2 and not out.exists()  # refused, nothing written
     assert len(err) == 1 and str(cut) in err[0] and ("truncated" in err[0] or "corrupt" in err[0])
+    assert main([*argv, "--allow-damaged"]) == 0  # asked for: the frames before the damage
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("apo track: warning:")
     rows = out.read_text().splitlines()
     assert rows[0].startswith("t,x,y,theta")
     assert 2 <= len(rows) - 1 < 10  # some frames before the cut, not all
