@@ -251,21 +251,14 @@ def find_mcap(path):
         return path.parent, path, None
     if not path.is_dir():
         raise BagError(path, "no such bag folder")
-    meta = None
     if (path / METADATA).exists():
+        from apo_msgs_py.bagmeta import read_metadata
+
         try:
-            doc = yaml.safe_load((path / METADATA).read_text())
-            meta = doc["rosbag2_bagfile_information"]
-            files = meta["relative_file_paths"]
-        except (yaml.YAMLError, KeyError, TypeError) as e:
-            raise BagError(path, f"{METADATA} is not rosbag2 metadata ({type(e).__name__}: {e})") from None
-        if meta.get("storage_identifier") != "mcap":
-            raise BagError(path, f"storage {meta.get('storage_identifier')!r} is not supported (only mcap)")
-        if int(meta.get("version", 0)) > 9:
-            raise BagError(path, f"metadata version {meta.get('version')} is newer than 9")
-        if len(files) != 1:
-            raise BagError(path, f"{len(files)} storage files; only single-file bags are supported")
-        return path, path / files[0], meta
+            meta = read_metadata(path)  # checked: one line naming the field
+        except InputError as e:
+            raise BagError(path, f"{METADATA} is not rosbag2 metadata: {e.where + ': ' if e.where else ''}{e.problem}") from None
+        return path, path / meta["relative_file_paths"][0], meta
     mcaps = sorted(path.glob("*.mcap"))
     if len(mcaps) != 1:
         raise BagError(path, f"not a bag folder (no {METADATA} and {len(mcaps)} .mcap files)")
@@ -284,10 +277,11 @@ class BagReader:
         self.damage = None
         self.topics = {}
         self._qos = {}
+        from apo_msgs_py.bagmeta import parse_qos
+
         for row in (self.metadata or {}).get("topics_with_message_count", []) or []:
-            tm = row.get("topic_metadata", {})
-            q = tm.get("offered_qos_profiles") or []
-            self._qos[tm.get("name")] = yaml.safe_load(q) if isinstance(q, str) else q
+            tm = row["topic_metadata"]
+            self._qos[tm["name"]] = parse_qos(tm.get("offered_qos_profiles"), self.folder / METADATA, tm["name"])
 
     def messages(self, topic_names=None):
         """Yield (topic, type, log time [ns], CDR bytes) in file order, optionally of some topics."""
@@ -310,7 +304,7 @@ class BagReader:
                             raise BagError(self.path, f"message on unknown channel {rec.channel_id}")
                         if wanted is None or ch.topic in wanted:
                             yield ch.topic, self.topics[ch.topic].type, rec.log_time, rec.data
-        except BagError:
+        except InputError:  # a checked field (BagError, metadata/QoS errors): not damage
             raise
         except Exception as e:  # the mcap reader raises struct/zstd/EOF errors on damaged bytes
             self.damage = self.damage or _describe(e)
@@ -325,7 +319,9 @@ class BagReader:
         if ch.topic not in self.topics:
             qos = self._qos.get(ch.topic)
             if qos is None and "offered_qos_profiles" in ch.metadata:
-                qos = yaml.safe_load(ch.metadata["offered_qos_profiles"]) or []
+                from apo_msgs_py.bagmeta import parse_qos
+
+                qos = parse_qos(ch.metadata["offered_qos_profiles"], self.mcap_path, f"channel {ch.topic}")
             self.topics[ch.topic] = TopicInfo(ch.topic, type_name, 0, qos or [],
                                               ch.metadata.get("topic_type_hash", ""))
 

@@ -43,6 +43,7 @@ def register(parser):
     p.add_argument("--topic", default="/logged/peg/pose", help="PoseStamped topic (default /logged/peg/pose)")
     p.add_argument("--csv", required=True, help="observation CSV to write (t,x,y,theta)")
     p.add_argument("--scene", default=None, help="also write the bag's scene JSON here")
+    p.add_argument("--allow-damaged", action="store_true", help="export the readable part of a damaged bag")
     p.set_defaults(func=run_export)
     p = sub.add_parser("generate", help="write a pose bag of a generated demonstration (apo_cspace.synth)")
     p.add_argument("--builtin", default="peg-in-hole", help="bundled demonstration name")
@@ -90,10 +91,15 @@ def format_info(info):
 
 
 def run_info(args):
+    from apo_msgs_py.bagcheck import check_mcap
+
     info = bagio.BagReader(args.bag).info()
+    check = check_mcap(info["file"])  # CRCs and structure: what the stream reader cannot see
     print(format_info(info), flush=True)
     if info["damage"]:
         raise bagio.BagError(args.bag, f"{info['damage']}; {info['count']} messages before it are readable")
+    if not check.whole:
+        raise bagio.BagError(args.bag, check.summary(), info["file"].name)
     return 0
 
 
@@ -199,42 +205,22 @@ def _qos_dict(q):
 # --- export / generate -----------------------------------------------------------------------
 
 def run_export(args):
-    from rclpy.serialization import deserialize_message
-
-    from apo_cspace.io import write_json, write_observations
-    from apo_msgs_py import convert as cv
-    from apo_msgs_py import graph, topics
+    from apo_msgs_py import bagexport, graph
 
     topic = graph.absolute(args.topic)
-    records = bagio.read_bag(args.bag, [topic])
-    t, poses = poses_of(records, topic)
-    if not t:
-        raise bagio.BagError(args.bag, f"no messages on {topic}")
-    if args.scene:
-        scenes = bagio.read_bag(args.bag, ["/" + topics.SCENE.name])
-        write_json(args.scene, cv.json_from_msg(deserialize_message(scenes[-1][3], topics.SCENE.msg_class())))
-    write_observations(args.csv, t, poses)
-    print(f"apo bag export: {len(t)} observations from {topic} -> {args.csv}")
+    n, check = bagexport.export(args.bag, topic, args.csv, args.scene, args.allow_damaged)
+    if not check.whole:
+        print(f"apo bag export: warning: {args.bag}: {check.summary()}; exported the readable part",
+              file=sys.stderr)
+    print(f"apo bag export: {n} observations from {topic} -> {args.csv}")
     return 0
 
 
 def poses_of(records, topic):
-    """(t list, poses (N,3)) of the PoseStamped messages on ``topic``, theta unwrapped along."""
-    import numpy as np
-    from geometry_msgs.msg import PoseStamped
-    from rclpy.serialization import deserialize_message
+    """(t list, poses (N,3)) of the PoseStamped messages on ``topic`` (bagexport.poses_of)."""
+    from apo_msgs_py.bagexport import poses_of as checked
 
-    from apo_msgs_py import convert as cv
-
-    t, poses, near = [], [], None
-    for name, _, _, raw in records:
-        if name != topic:
-            continue
-        ti, q = cv.pose_stamped_from_msg(deserialize_message(raw, PoseStamped), near)
-        near = q[2]
-        t.append(ti)
-        poses.append(q)
-    return t, np.array(poses).reshape(-1, 3)
+    return checked(records, topic)
 
 
 def run_generate(args):
