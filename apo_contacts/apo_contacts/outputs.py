@@ -34,13 +34,19 @@ def _missing_parents(folder):
         raise InputError(folder, None, "is a file, so nothing can be written under it")
     if not os.access(folder, os.W_OK | os.X_OK):
         raise InputError(folder, None, "folder is not writable (permission denied)")
+    try:  # the real test (read-only mounts, /proc, quotas): a temp file made and removed at once
+        fd, probe = tempfile.mkstemp(prefix=".apo-probe-", dir=folder)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as e:
+        raise InputError(folder, None, f"folder is not writable ({e.strerror or type(e).__name__})") from None
     return missing
 
 
 def check_output(path, what="output"):
     """Raise InputError unless a file can be written at ``path`` (checked before the work)."""
     if not isinstance(path, (str, os.PathLike)) or not str(path):
-        raise InputError(str(path), None, f"{what} must be a file name")
+        raise InputError(repr(str(path)), None, f"{what} must be a file name")
     p = os.path.abspath(path)
     if os.path.isdir(p):
         raise InputError(path, None, f"{what} is a folder (give a file name)")
@@ -55,7 +61,7 @@ def check_output(path, what="output"):
 def check_output_dir(path, what="output folder"):
     """Raise InputError unless files can be written into folder ``path`` (created if missing)."""
     if not isinstance(path, (str, os.PathLike)) or not str(path):
-        raise InputError(str(path), None, f"{what} must be a folder name")
+        raise InputError(repr(str(path)), None, f"{what} must be a folder name")
     p = os.path.abspath(path)
     if os.path.exists(p) and not os.path.isdir(p):
         raise InputError(path, None, f"{what} is a file, not a folder")

@@ -9,6 +9,7 @@ pictures, summary.txt and the nodes' logs. The folder appears only when complete
 
 import datetime
 import json
+import math
 import os
 import shutil
 import sys
@@ -96,13 +97,6 @@ class Monitor:
         self.status = st
 
 
-def _scene_of(bag):
-    from rclpy.serialization import deserialize_message
-
-    recs = bagio.read_bag(bag, ["/" + topics.SCENE.name])
-    return cv.json_from_msg(deserialize_message(recs[-1][3], topics.SCENE.msg_class()))
-
-
 def summary_lines(bag, mon, scene_name, timing):
     lines = [f"apo demo: {bag} (scene {scene_name})", "segments:"]
     for k, s in enumerate(mon.model["segments"]):
@@ -135,14 +129,23 @@ def summary_lines(bag, mon, scene_name, timing):
 
 
 def run(args):
+    from apo_contacts.outputs import check_output_dir
+    from apo_msgs_py.bagexport import require_whole, scene_json_of
+
+    for name in ("rate", "timeout"):
+        value = getattr(args, name)
+        if not (isinstance(value, float) and math.isfinite(value) and value > 0):
+            raise InputError(f"--{name}", None, "must be a positive number")
     bag = Path(args.bag) if args.bag else bundled_bag()
     info = bagio.BagReader(bag).info()
     if info["damage"]:
         raise bagio.BagError(bag, info["damage"])
-    scene_json = _scene_of(bag)
+    require_whole(bag)  # CRCs and structure too
+    scene_json = scene_json_of(bag)  # the scene checker's rules
     out = Path(args.output or datetime.datetime.now().strftime("apo-demo-%Y%m%d-%H%M%S"))
     if out.exists():
         raise InputError(out, None, "exists already (not overwriting)")
+    check_output_dir(out, "output folder")
     executor = False if args.no_executor else launch.has_module("apo_execution.executor_node")
     params = parse_params(args.param)
     procs = launch.graph_procs(use_sim_time=True, executor=executor, params=params)

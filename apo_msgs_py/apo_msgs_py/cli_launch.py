@@ -1,5 +1,6 @@
 """``apo launch [graph|demo]``: start the node graph as separate processes (like ``ros2 launch``)."""
 
+import math
 import sys
 from pathlib import Path
 
@@ -60,6 +61,8 @@ def play_proc(bag, rate, watchers=0):
 
 
 def run(args):
+    if not (math.isfinite(args.rate) and args.rate > 0):
+        raise InputError("--rate", None, "must be a positive number")
     sim = args.use_sim_time or args.what == "demo"
     procs = launch.graph_procs(use_sim_time=sim, executor=False if args.no_executor else None,
                                params=parse_params(args.param))

@@ -92,6 +92,8 @@ def check_model(data, source="<model>", table=None, scene_name=None, complete=Fa
         raise InputError(source, f"path[{bad[0] + 1}][0]", "t decreases (must be non-decreasing)")
     segs_data = v.sequence(data.get("segments", []), source, "segments", 1 if complete else 0)
     obs_data = v.sequence(data.get("observations", []), source, "observations", 1 if complete else 0)
+    for k, s in enumerate(segs_data):  # each an object before observations index them
+        v.mapping(s, source, f"segments[{k}]")
     obs_t, obs_seg, corrected = _observations(obs_data, source, len(segs_data), complete)
     segments = tuple(_segment(s, source, f"segments[{k}]", table, obs_t, obs_seg, k)
                      for k, s in enumerate(segs_data))
