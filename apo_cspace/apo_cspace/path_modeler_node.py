@@ -23,6 +23,7 @@ from apo_contacts.contacts import format_contact_set
 from apo_contacts.errors import InputError
 from apo_contacts.scene import load_scene
 from apo_cspace import model as core
+from apo_cspace.coverage import coverage
 from apo_cspace.incremental import IncrementalModeler
 
 STEP_S = 0.005  # steady-clock check period of the end/quiet timers
@@ -49,6 +50,7 @@ def make_node():
                 raise InputError("parameters", None, "sigma_m, end_grace_s and quiet_period_s must be >= 0")
             self.scene = None
             self.pending = []
+            self.announced, self.sub_announced = set(), None  # tracker pose stamps (coverage.py)
             self.reset()
             self.pub_json = publisher(self, topics.MODEL_JSON)
             self.pub_segments = publisher(self, topics.MODEL_SEGMENTS)
@@ -65,7 +67,7 @@ def make_node():
                 self.get_logger().info("waiting for the scene on `scene` (or set -p scene_file:=...)")
 
         def reset(self):
-            self.t, self.poses, self.sets = [], [], []
+            self.t, self.poses, self.sets, self.indices = [], [], [], []
             self.end_t = None  # stamp of the last observation, from demo/end
             self.last_obs = None  # steady time of the latest observation
             self.incremental = None
@@ -73,6 +75,9 @@ def make_node():
         def set_scene(self, scene):
             self.scene = scene
             self.params = core.ModelParams.for_scene(scene, self.sigma_m or None)
+            if self.sub_announced is None:  # what the tracker announced: the coverage's evidence
+                self.sub_announced = subscribe(self, topics.tracker_pose(scene.moving.name),
+                                               lambda m: self.announced.add(round(cv.stamp_from_msg(m.header.stamp), 6)))
             self.get_logger().info(f"scene {scene.name!r}; modeling observations from `contacts`")
             for msg in self.pending:
                 self.on_contacts(msg)
@@ -98,6 +103,7 @@ def make_node():
             self.t.append(obs["t"])
             self.poses.append(obs["pose"])
             self.sets.append(obs["contacts"])
+            self.indices.append(obs["index"])
             self.publish_segments_so_far(obs["t"])
             self.last_obs = time.monotonic()
             if self.end_t is not None and self.t and self.t[-1] >= self.end_t:
@@ -110,7 +116,7 @@ def make_node():
                 update = self.incremental.add(self.t[-1], self.poses[-1])
             except ValueError as e:
                 self.get_logger().error(f"observation {len(self.t) - 1} not modeled: {e}")
-                self.t.pop(), self.poses.pop(), self.sets.pop()
+                self.t.pop(), self.poses.pop(), self.sets.pop(), self.indices.pop()
                 return
             segs = [self.segment_dict(state, a, b) for state, a, b in update.runs]
             self.pub_segments.publish(cv.segments_to_msg(stamp, segs, self.scene.name, False, len(self.t)))
@@ -141,10 +147,16 @@ def make_node():
 
         def finish(self):
             t, incremental = np.array(self.t), self.incremental
+            cover = coverage(t, self.indices, self.announced, self.end_t)
+            self.announced = set()
             self.reset()
             clock = time.perf_counter()
             model = incremental.finish()  # = build_model(scene, t, poses, params)
             data = model.to_json()
+            data["coverage"] = cover
+            if cover["observations"] < cover["expected"]:
+                self.get_logger().error(f"partial model: {cover['observations']} of {cover['expected']} observations "
+                                        "of the demonstration came (a node upstream lost some or died)")
             stamp = float(t[-1])
             self.pub_segments.publish(cv.segments_to_msg(stamp, data["segments"], self.scene.name, True, len(t)))
             self.pub_markers.publish(markers.model_markers(self.scene, stamp, data))

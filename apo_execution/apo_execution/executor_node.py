@@ -43,6 +43,8 @@ def make_node():
                           "validation: deepest allowed overlap of a path sample with a fixed part [m]")
             standoff = declare(self, "contact_standoff_m", ExecConfig.contact_standoff_m,
                                "command samples in contact this far off the modeled surfaces [m]")
+            partial = declare(self, "allow_partial", False,
+                              "run a model that covers only part of its demonstration (its coverage says so)")
             if mode not in ("position", "hybrid"):
                 raise InputError("parameters", "mode", f"{mode!r} is not position or hybrid")
             if not 0 < speed <= 1 or self.rate_hz <= 0 or self.rtf <= 0 or min(pos_tol, th_tol, pen) <= 0 \
@@ -50,7 +52,8 @@ def make_node():
                 raise InputError("parameters", None, "speed_scale in (0, 1]; rates, factor, tolerances > 0; "
                                  "contact_standoff_m in [0, 0.001)")
             tol = Tolerances(goal_position_m=pos_tol, goal_theta_rad=th_tol, max_penetration_m=pen)
-            self.cfg = ExecConfig(mode=mode, speed_scale=speed, tol=tol, contact_standoff_m=standoff)
+            self.cfg = ExecConfig(mode=mode, speed_scale=speed, tol=tol, contact_standoff_m=standoff,
+                                  allow_partial=bool(partial))
             self.scene = self.table = self.execution = None
             self.model_json = None
             self.pending_path = None
