@@ -4,6 +4,7 @@ import csv
 import io
 import json
 import math
+from array import array
 from dataclasses import dataclass
 
 import numpy as np
@@ -71,7 +72,8 @@ def read_log(path, limits=None):
     header = [h.strip() for h in header]
     if tuple(header[:4]) != OBS_COLUMNS:
         raise InputError(path, "line 1", f"header must start with t,x,y,theta (found {','.join(header[:4])[:60]})")
-    rows, lines = [], []
+    cols, lines = [array("d") for _ in OBS_COLUMNS], array("q")
+    last_t = None
     try:
         for row in reader:
             line_no = reader.line_num
@@ -79,7 +81,7 @@ def read_log(path, limits=None):
                 continue
             if len(row) < 4:
                 raise InputError(path, f"line {line_no}", f"expected at least 4 columns, found {len(row)}")
-            if len(rows) >= limits.max_observations:
+            if len(lines) >= limits.max_observations:
                 raise InputError(path, f"line {line_no}", f"more than {limits.max_observations} observations "
                                                           "(raise the limit with --max-observations)")
             values = []
@@ -91,18 +93,20 @@ def read_log(path, limits=None):
                 if not math.isfinite(v):
                     raise InputError(path, f"line {line_no}", f"{name} is not finite ({cell.strip()[:24]})")
                 values.append(v)
-            if rows and values[0] <= rows[-1][0]:
+            if last_t is not None and values[0] <= last_t:
                 raise InputError(
-                    path, f"line {line_no}", f"t={values[0]:g} is not after the previous row's t={rows[-1][0]:g}"
+                    path, f"line {line_no}", f"t={values[0]:g} is not after the previous row's t={last_t:g}"
                 )
-            rows.append(values)
+            last_t = values[0]
+            for col, x in zip(cols, values, strict=True):
+                col.append(x)
             lines.append(line_no)
     except csv.Error as e:
         raise InputError(path, f"line {reader.line_num}", f"malformed CSV ({e})") from None
-    if not rows:
+    if not lines:
         raise InputError(path, "line 2", "no observations (the log is empty)")
-    data = np.array(rows, dtype=float)
-    return check_log(data[:, 0], data[:, 1:4], path, limits, [f"line {n}" for n in lines])
+    t, poses = np.frombuffer(cols[0]), np.column_stack([np.frombuffer(c) for c in cols[1:]])
+    return check_log(t, poses, path, limits, lambda i: f"line {lines[i]}")
 
 
 def check_log(t, poses, source, limits=None, places=None):
@@ -111,13 +115,17 @@ def check_log(t, poses, source, limits=None, places=None):
     t (N,) [s] strictly increasing and finite, poses (N, 3) finite within bounds; at most
     ``limits.max_observations`` rows at a median rate up to ``limits.max_rate_hz``; a theta
     step over pi that is a multiple of 2 pi within WRAP_TOL_RAD is unwrapped (counted in
-    ``wraps``), any other is refused. ``places`` names each row in messages (default "row i").
+    ``wraps``), any other is refused. ``places`` (a list, or a function of the row index) names
+    each row in messages (default "row i").
     Returns an ObservationLog (poses unwrapped, a copy).
     """
     limits = limits or LogLimits()
     t = np.asarray(t, dtype=float).reshape(-1)
     poses = np.array(poses, dtype=float).reshape(-1, 3)
-    place = (lambda i: places[i]) if places is not None else (lambda i: f"row {i}")
+    if places is None:
+        place = lambda i: f"row {i}"  # noqa: E731
+    else:
+        place = places if callable(places) else places.__getitem__
     if len(t) == 0:
         raise InputError(source, None, "no observations (the log is empty)")
     if len(t) > limits.max_observations:
