@@ -148,6 +148,9 @@ def run_record(args):
     out = args.output or datetime.datetime.now().strftime("rosbag2_%Y_%m_%d-%H_%M_%S")
     if Path(out).exists():
         raise InputError(out, None, "exists already (not overwriting)")
+    from apo_contacts.outputs import check_output
+
+    check_output(out, "bag folder")  # its parent writable, before the graph starts
     wanted = [graph.absolute(t) for t in args.topics]
     with graph.tool_node("record") as node:
         rec = bagio.Recorder(out, custom_data={"apo.recorder": "apo bag record"})
