@@ -113,7 +113,8 @@ def make_node():
             if isinstance(m, dict) and isinstance(m.get("path"), list) and len(m["path"]) == len(rows):
                 mine = np.asarray(m["path"], float)
                 if mine.shape == rows.shape and np.allclose(mine[:, :3], rows[:, :3], atol=1e-7):
-                    return model_from_json({**m, "path": rows.tolist()}, "topic model/json", self.table)
+                    return model_from_json({**m, "path": rows.tolist()}, "topic model/json", self.table,
+                                           self.scene.name)
             return path_from_poses(rows[:, 0], rows[:, 1:], "topic model/path")
 
         def on_stop(self, _msg):

@@ -21,7 +21,7 @@ import numpy as np
 from apo_contacts.errors import InputError
 from apo_msgs_py.bag import rosbags_qos, topic_qos, typestore
 from apo_perception.camera import camera_info_fields, rig_from_camera_info
-from apo_perception.msgcheck import decode, image_array
+from apo_perception.msgcheck import camera_info, decode, image_array
 
 LEFT_IMAGE, RIGHT_IMAGE = "stereo/left/image_raw", "stereo/right/image_raw"
 LEFT_INFO, RIGHT_INFO = "stereo/left/camera_info", "stereo/right/camera_info"
@@ -237,7 +237,8 @@ class StereoBag:
                     self.frames_read += 1
                     yield StereoFrame(t, slot[LEFT_IMAGE], slot[RIGHT_IMAGE])
             elif topic in (LEFT_INFO, RIGHT_INFO) and topic not in self._infos:
-                self._infos[topic] = info_fields(decode(ts, raw, type_name, INFO, self.path, topic))
+                self._infos[topic] = camera_info(info_fields(decode(ts, raw, type_name, INFO, self.path, topic)),
+                                                 self.path, topic, right=topic == RIGHT_INFO)
             elif topic == SCENE and self.scene_json is None:
                 try:
                     self.scene_json = json.loads(decode(ts, raw, type_name, STRING, self.path, topic).data)

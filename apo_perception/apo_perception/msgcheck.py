@@ -40,3 +40,21 @@ def image_array(msg, source, topic):
     rgb = rows[:, : 3 * w].reshape(h, w, 3)
     weights = (0.299, 0.587, 0.114) if enc == "rgb8" else (0.114, 0.587, 0.299)
     return np.clip(rgb @ np.array(weights), 0, 255).astype(np.uint8)
+
+
+def camera_info(fields, source, topic, right=False):
+    """The CameraInfo field dict (``bagio.info_fields``) if the rig can be built from it:
+    a positive size, a 3x4 projection with finite, positive focal lengths, and for the
+    right camera a baseline term (P[0, 3] < 0: the right camera sits at +x of the left)."""
+    w, h = int(fields["width"]), int(fields["height"])
+    if not (0 < w <= MAX_SIDE_PX and 0 < h <= MAX_SIDE_PX):
+        raise InputError(source, topic, f"camera size {w} x {h} is not a camera's")
+    p = np.asarray(fields["p"], float)
+    if p.shape != (12,) or not np.all(np.isfinite(p)):
+        raise InputError(source, topic, "projection p must be 12 finite numbers")
+    fx, fy = p[0], p[5]
+    if not (fx > 0 and fy > 0):
+        raise InputError(source, topic, f"focal lengths fx = {fx:g}, fy = {fy:g} px must be positive")
+    if right and not p[3] < 0:
+        raise InputError(source, topic, f"p[3] = {p[3]:g} gives no stereo baseline (must be -fx * baseline < 0)")
+    return fields

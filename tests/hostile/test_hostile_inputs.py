@@ -189,6 +189,20 @@ def _wrong_image_type_bag(env):
     w.close()
 
 
+def _bad_camera_info_bag(env, width=640, p=(0.0,) * 12):
+    """A stereo bag whose left camera_info has a zero projection (or a given one)."""
+    from apo_perception import bagio
+
+    T = bagio.typestore().types
+    roi = T["sensor_msgs/msg/RegionOfInterest"](x_offset=0, y_offset=0, height=0, width=0, do_rectify=False)
+    info = T[bagio.INFO](header=bagio._header(0.0, bagio.LEFT_FRAME), height=480, width=width,
+                         distortion_model="plumb_bob", d=np.zeros(5), k=np.zeros(9), r=np.eye(3).ravel(),
+                         p=np.array(p, float), binning_x=0, binning_y=0, roi=roi)
+    w = bagio.StereoBagWriter(env.d / "stereo")
+    w.write(bagio.LEFT_INFO, bagio.INFO, 0.0, info)
+    w.close()
+
+
 def _rows_resampled(lines, factor=200):
     """The log resampled `factor` times finer (a 64-row log as ~12800 rows at ~1.5 kHz)."""
     data = np.array([[float(v) for v in ln.split(",")[:4]] for ln in lines[1:]])
@@ -506,6 +520,9 @@ def _cases():
                              "-o", kw.get("out", e.csv), "-q"]
     for cid, setup, argv, needle in [
         ("image-topic-other-type", _wrong_image_type_bag, track, "not sensor_msgs/msg/Image"),
+        ("camera-info-zero-focal", _bad_camera_info_bag, track, "focal lengths"),
+        ("camera-info-zero-width", lambda e: _bad_camera_info_bag(e, width=0), track, "camera size"),
+        ("camera-info-nan", lambda e: _bad_camera_info_bag(e, p=(float("nan"),) * 12), track, "finite"),
         ("bag-missing", None, track, "no such bag"),
         ("bag-not-mcap", lambda e: e.write("stereo/stereo_0.mcap", "junk"), track, "MCAP"),
         ("metadata-broken", lambda e: (e.stereo_bag(), e.write("stereo/metadata.yaml", "a: [")), track, "metadata"),
