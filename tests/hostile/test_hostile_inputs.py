@@ -672,6 +672,9 @@ SUBPROCESS = [
     ("bag-info-flipped", lambda d: (Env(d).pose_bag(), Env(d).edit_mcap(_flip_log_time)),
      lambda d: ["bag", "info", d / "bag"]),
     ("bag-play-missing", None, lambda d: ["bag", "play", d / "nobag"]),
+    ("bag-play-qos-unparsable", lambda d: (Env(d).pose_bag(), Env(d).edit_meta(
+        lambda m: m["topics_with_message_count"][0]["topic_metadata"].__setitem__("offered_qos_profiles", "- a: [x"))),
+     lambda d: ["bag", "play", d / "bag"]),
     ("launch-demo-missing-bag", None, lambda d: ["launch", "demo", "--bag", d / "nobag"]),
     ("sigma-text", None, lambda d: ["model", "--scene", d / "scene.json", "--observations", d / "obs.csv",
                                     "--output", d / "out.json", "--sigma", "x"]),
