@@ -37,7 +37,7 @@ def read_metadata(folder):
         raise InputError(path, f"{ROOT}.version", f"version {version} is newer than {MAX_VERSION}")
     storage = meta.get("storage_identifier")
     if storage != "mcap":
-        raise InputError(path, f"{ROOT}.storage_identifier", f"storage {v._show(storage)} is not supported (only mcap)")
+        raise InputError(path, f"{ROOT}.storage_identifier", f"storage {v.show(storage)} is not supported (only mcap)")
     files = v.sequence(meta.get("relative_file_paths"), path, f"{ROOT}.relative_file_paths", 1)
     if len(files) != 1:
         raise InputError(path, f"{ROOT}.relative_file_paths", f"{len(files)} storage files; only single-file bags are supported")
@@ -87,7 +87,7 @@ def parse_qos(value, source, where):
             if isinstance(p, int) and not isinstance(p, bool) and p in names:
                 p = names[p]
             if not isinstance(p, str) or p.lower() not in names.values():
-                raise InputError(source, f"{w}.{key}", f"unknown {key} policy {v._show(p)} "
+                raise InputError(source, f"{w}.{key}", f"unknown {key} policy {v.show(p)} "
                                                        f"(one of {', '.join(sorted(set(names.values())))})")
             q[key] = p.lower()
         if "depth" in q:

@@ -15,12 +15,12 @@ def is_number(v):
 def number(v, source, where, lo=None, hi=None, positive=False, what="a finite number"):
     """float(v) if it is a finite number in [lo, hi] (and > 0 with ``positive``), else InputError."""
     if not is_number(v):
-        raise InputError(source, where, f"must be {what} (found {_show(v)})")
+        raise InputError(source, where, f"must be {what} (found {show(v)})")
     x = float(v)
     if positive and not x > 0:
-        raise InputError(source, where, f"must be positive (found {_show(v)})")
+        raise InputError(source, where, f"must be positive (found {show(v)})")
     if (lo is not None and x < lo) or (hi is not None and x > hi):
-        raise InputError(source, where, f"must be in [{_g(lo)}, {_g(hi)}] (found {_show(v)})")
+        raise InputError(source, where, f"must be in [{_g(lo)}, {_g(hi)}] (found {show(v)})")
     return x
 
 
@@ -32,7 +32,7 @@ def coordinate(v, source, where):
 def integer(v, source, where, lo=None, hi=None):
     """int(v) if v is a JSON integer in [lo, hi], else InputError."""
     if not isinstance(v, int) or isinstance(v, bool):
-        raise InputError(source, where, f"must be an integer (found {_show(v)})")
+        raise InputError(source, where, f"must be an integer (found {show(v)})")
     if (lo is not None and v < lo) or (hi is not None and v > hi):
         raise InputError(source, where, f"must be an integer in [{_g(lo)}, {_g(hi)}] (found {v})")
     return v
@@ -41,21 +41,21 @@ def integer(v, source, where, lo=None, hi=None):
 def string(v, source, where, empty=False):
     """v if it is a (non-empty) string, else InputError."""
     if not isinstance(v, str) or (not empty and not v):
-        raise InputError(source, where, f"must be a {'' if empty else 'non-empty '}string (found {_show(v)})")
+        raise InputError(source, where, f"must be a {'' if empty else 'non-empty '}string (found {show(v)})")
     return v
 
 
 def mapping(v, source, where, what="an object"):
     """v if it is a dict, else InputError."""
     if not isinstance(v, dict):
-        raise InputError(source, where, f"must be {what} (found {_show(v)})")
+        raise InputError(source, where, f"must be {what} (found {show(v)})")
     return v
 
 
 def sequence(v, source, where, min_len=0, what="a list"):
     """v if it is a list of at least min_len items, else InputError."""
     if not isinstance(v, list):
-        raise InputError(source, where, f"must be {what} (found {_show(v)})")
+        raise InputError(source, where, f"must be {what} (found {show(v)})")
     if len(v) < min_len:
         raise InputError(source, where, f"must be {what} of at least {min_len} items (found {len(v)})")
     return v
@@ -65,7 +65,7 @@ def _g(v):
     return "..." if v is None else f"{v:g}"
 
 
-def _show(v):
+def show(v):
     """A short description of a bad value for a message (never the whole of a big one)."""
     if v is None:
         return "nothing"
