@@ -1,6 +1,6 @@
 """ament_python / pip build script of apo_contacts.
 
-Console scripts are ROS nodes (`ros2 run apo_contacts <node>`); `apo.commands` entry points
+Console script `apo`: the command line (installed in bin/, no setup.cfg redirect); `apo.commands` entry points
 register sub-commands of the `apo` command line (see apo_contacts.cli).
 """
 from setuptools import find_packages, setup
@@ -17,6 +17,7 @@ setup(
     ],
     package_data={PACKAGE: ["data/**/*"]},
     install_requires=["setuptools"],
+    extras_require={"test": ["pytest"]},
     zip_safe=True,
     maintainer="APO engineers",
     maintainer_email="apo@example.org",
@@ -25,7 +26,6 @@ setup(
     entry_points={
         "console_scripts": [
             "apo = apo_contacts.cli:main",
-            "contact_detector = apo_contacts.contact_detector_node:main",
         ],
         "apo.commands": ["bench = apo_contacts.cli_bench:register"],
         "apo.bench": ["contacts = apo_contacts.bench_contacts:register"],

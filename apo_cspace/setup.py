@@ -1,6 +1,6 @@
 """ament_python / pip build script of apo_cspace.
 
-Console scripts are ROS nodes (`ros2 run apo_cspace <node>`); `apo.commands` entry points
+`apo.commands` entry points
 register sub-commands of the `apo` command line (see apo_contacts.cli).
 """
 from setuptools import find_packages, setup
@@ -17,13 +17,13 @@ setup(
     ],
     package_data={PACKAGE: ["data/**/*"]},
     install_requires=["setuptools"],
+    extras_require={"test": ["pytest"]},
     zip_safe=True,
     maintainer="APO engineers",
     maintainer_email="apo@example.org",
     description=open("package.xml").read().split("<description>")[1].split("</description>")[0],
     license="Apache-2.0",
     entry_points={
-        "console_scripts": ["path_modeler = apo_cspace.path_modeler_node:main"],
         "apo.commands": [
             "model = apo_cspace.cli_model:register",
             "plot = apo_cspace.cli_model:register_plot",

@@ -17,20 +17,21 @@ setup(
     ],
     package_data={PACKAGE: ["data/**/*"]},
     install_requires=["setuptools"],
+    extras_require={"test": ["pytest"]},
     zip_safe=True,
     maintainer="APO engineers",
     maintainer_email="apo@example.org",
     description=open("package.xml").read().split("<description>")[1].split("</description>")[0],
     license="Apache-2.0",
     entry_points={
-        "console_scripts": [],
+        "console_scripts": [
+            "contact_detector = apo_msgs_py.contact_detector_node:main",
+            "path_modeler = apo_msgs_py.path_modeler_node:main",
+        ],
         "apo.commands": [
             "bag = apo_msgs_py.cli_bag:register",
-            "launch = apo_msgs_py.cli_launch:register",
             "topic = apo_msgs_py.cli_topic:register",
             "node = apo_msgs_py.cli_topic:register_node",
-            "demo = apo_msgs_py.cli_demo:register",
         ],
-        "apo.bench": ["graph = apo_msgs_py.bench_graph:register"],
     },
 )

@@ -17,6 +17,7 @@ setup(
     ],
     package_data={PACKAGE: ["data/**/*"]},
     install_requires=["setuptools"],
+    extras_require={"test": ["pytest"]},
     zip_safe=True,
     maintainer="APO engineers",
     maintainer_email="apo@example.org",

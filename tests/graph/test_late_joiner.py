@@ -11,9 +11,10 @@ import pytest
 from graph_support import BUNDLED, Collector, Started, apo_argv, spin_until
 from rclpy.serialization import deserialize_message
 
+from apo_bringup import launch
 from apo_msgs_py import bag as bagio
 from apo_msgs_py import convert as cv
-from apo_msgs_py import launch, topics
+from apo_msgs_py import topics
 
 pytestmark = pytest.mark.graph
 
@@ -34,7 +35,7 @@ def test_a_contact_detector_started_after_the_replay_gets_every_pose(rclpy_node,
         assert spin_until(rclpy_node, lambda: len(got.msgs["/tracker/peg/pose"]) == 64)
         # only now the contact detector: every pose went out before it existed
         late = launch.Launcher([launch.Proc("contact_detector", launch.node_argv(
-            "apo_contacts.contact_detector_node", "contact_detector", {"scene_file": str(scene_file)}))],
+            "apo_msgs_py.contact_detector_node", "contact_detector", {"scene_file": str(scene_file)}))],
             echo=False).start()
         assert spin_until(rclpy_node, lambda: len(got.msgs["/contacts"]) >= 64), \
             f"{len(got.msgs['/contacts'])} contact sets from a late contact detector"

@@ -5,7 +5,7 @@ import sys
 
 import pytest
 
-from apo_msgs_py import launch
+from apo_bringup import launch
 
 pytestmark = pytest.mark.graph
 
@@ -26,7 +26,7 @@ def wait_line(proc, text, limit=200):
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_node_stops_cleanly_and_takes_an_int_for_a_float(started, sig):
-    p = started.start(node("apo_cspace.path_modeler_node", ("end_grace_s", 1), ("quiet_period_s", 0)))
+    p = started.start(node("apo_msgs_py.path_modeler_node", ("end_grace_s", 1), ("quiet_period_s", 0)))
     wait_line(p, "waiting for the scene")  # its first log line: the node is up
     p.send_signal(sig)
     out = p.communicate(timeout=30)[0]
@@ -35,7 +35,7 @@ def test_node_stops_cleanly_and_takes_an_int_for_a_float(started, sig):
 
 
 def test_bad_parameter_is_one_line_and_exit_2(started):
-    p = started.start(node("apo_contacts.contact_detector_node", ("publish_markers", "maybe")))
+    p = started.start(node("apo_msgs_py.contact_detector_node", ("publish_markers", "maybe")))
     out = p.communicate(timeout=30)[0]
     assert p.returncode == 2
     lines = out.strip().splitlines()
@@ -43,7 +43,7 @@ def test_bad_parameter_is_one_line_and_exit_2(started):
 
 
 def test_missing_scene_file_is_one_line_and_exit_2(started, tmp_path):
-    p = started.start(node("apo_cspace.path_modeler_node", ("scene_file", str(tmp_path / "none.json"))))
+    p = started.start(node("apo_msgs_py.path_modeler_node", ("scene_file", str(tmp_path / "none.json"))))
     out = p.communicate(timeout=30)[0]
     assert p.returncode == 2 and "none.json" in out and "Traceback" not in out
 

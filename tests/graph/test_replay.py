@@ -7,12 +7,13 @@ import pytest
 from graph_support import BUNDLED, Collector, apo_argv, run_apo, spin_until
 from rclpy.serialization import deserialize_message
 
+from apo_bringup import launch
 from apo_contacts.detect import detect_contacts
 from apo_contacts.features import FeatureTable
 from apo_contacts.scene import scene_from_json
 from apo_msgs_py import bag as bagio
 from apo_msgs_py import convert as cv
-from apo_msgs_py import launch, topics
+from apo_msgs_py import topics
 from apo_msgs_py.cli_bag import poses_of
 
 pytestmark = pytest.mark.graph

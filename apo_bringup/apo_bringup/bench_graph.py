@@ -15,11 +15,12 @@ import os
 import statistics
 import time
 
+from apo_bringup import launch
+from apo_bringup.cli_launch import bundled_bag
 from apo_contacts.cli_bench import machine_line
 from apo_msgs_py import bag as bagio
 from apo_msgs_py import convert as cv
-from apo_msgs_py import graph, launch, topics
-from apo_msgs_py.cli_launch import bundled_bag
+from apo_msgs_py import graph, topics
 
 DISCOVERY_TIMEOUT_S = 30.0
 MODEL_TIMEOUT_S = 60.0
@@ -134,6 +135,7 @@ def offline_build_ms(records):
 def run(args):
     bag = args.bag or bundled_bag()
     records = bagio.read_bag(bag)
+    launch.confine_discovery()
     procs = launch.graph_procs(executor=False)
     launcher = launch.Launcher(procs, echo=False).start()
     print(machine_line())

@@ -14,6 +14,24 @@ import time
 from dataclasses import dataclass, field
 
 STOP_WAIT_S = 5.0
+DISCOVERY_ENV = "ROS_AUTOMATIC_DISCOVERY_RANGE"
+DISCOVERY_RANGES = ("LOCALHOST", "SUBNET", "OFF", "SYSTEM_DEFAULT")  # rmw's values (Jazzy)
+
+
+def confine_discovery(requested=None):
+    """Set this process's DDS discovery range, which the nodes it starts inherit: ``requested``,
+    else ``$ROS_AUTOMATIC_DISCOVERY_RANGE``, else LOCALHOST (no discovery traffic off the machine).
+    Returns (range, where it came from); an unknown value is a ValueError naming it."""
+    if requested:
+        value, source = requested.upper(), "--discovery-range"
+    elif os.environ.get(DISCOVERY_ENV):
+        value, source = os.environ[DISCOVERY_ENV].upper(), DISCOVERY_ENV
+    else:
+        value, source = "LOCALHOST", "default"
+    if value not in DISCOVERY_RANGES:
+        raise ValueError(f"{value!r} is not one of {', '.join(DISCOVERY_RANGES)}")
+    os.environ[DISCOVERY_ENV] = value
+    return value, source
 
 
 @dataclass
@@ -56,8 +74,8 @@ def graph_procs(use_sim_time=False, executor=None, params=None):
     """The APO node graph: tracker, contact_detector, path_modeler and (if installed) executor."""
     params = params or {}
     common = {"use_sim_time": use_sim_time}
-    nodes = [("tracker", "apo_perception.tracker_node"), ("contact_detector", "apo_contacts.contact_detector_node"),
-             ("path_modeler", "apo_cspace.path_modeler_node")]
+    nodes = [("tracker", "apo_perception.tracker_node"), ("contact_detector", "apo_msgs_py.contact_detector_node"),
+             ("path_modeler", "apo_msgs_py.path_modeler_node")]
     if executor is None:
         executor = has_module("apo_execution.executor_node")
     if executor:

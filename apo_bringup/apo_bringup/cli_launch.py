@@ -3,15 +3,29 @@
 import sys
 from pathlib import Path
 
+from apo_bringup import launch
 from apo_contacts.errors import InputError
-from apo_msgs_py import launch
 
-BUNDLED_BAG = Path(__file__).resolve().parents[2] / "bags" / "peg_in_hole_poses"
+BUNDLED_BAG = "peg_in_hole_poses"
+
+
+def bags_dir():
+    """The bundled bags: the checkout's bags/ (development install), else the installed
+    share/apo_bringup/bags (colcon install, found through the ament index)."""
+    checkout = Path(__file__).resolve().parents[2] / "bags"
+    if checkout.is_dir():
+        return checkout
+    from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
+
+    try:
+        return Path(get_package_share_directory("apo_bringup")) / "bags"
+    except PackageNotFoundError:
+        return checkout
 
 
 def bundled_bag():
-    """The bundled pose bag (bags/peg_in_hole_poses in the repository)."""
-    return BUNDLED_BAG
+    """The bundled pose bag (bags/peg_in_hole_poses)."""
+    return bags_dir() / BUNDLED_BAG
 
 
 def register(parser):
@@ -22,11 +36,14 @@ def register(parser):
     parser.add_argument("--rate", type=float, default=1.0, help="replay rate for demo")
     parser.add_argument("--use-sim-time", action="store_true", help="graph: nodes follow /clock")
     parser.add_argument("--no-executor", action="store_true", help="leave the executor out")
-    add_param_option(parser)
+    add_graph_options(parser)
     parser.set_defaults(func=run)
 
 
-def add_param_option(parser):
+def add_graph_options(parser):
+    parser.add_argument("--discovery-range", type=str.upper, choices=launch.DISCOVERY_RANGES, default=None,
+                        help="DDS discovery range of the graph (default: $ROS_AUTOMATIC_DISCOVERY_RANGE when set, "
+                             "else LOCALHOST: nothing leaves this machine)")
     parser.add_argument("-p", "--param", action="append", default=[], metavar="NODE:NAME:=VALUE",
                         help="a node parameter, e.g. path_modeler:sigma_m:=0.0005 (repeatable)")
 
@@ -59,7 +76,17 @@ def play_proc(bag, rate, watchers=0):
     return launch.Proc("player", argv, may_exit=True)
 
 
+def discovery(args):
+    """Confine the graph's DDS discovery (launch.confine_discovery); InputError on a bad range."""
+    try:
+        return launch.confine_discovery(args.discovery_range)
+    except ValueError as e:
+        raise InputError(launch.DISCOVERY_ENV, None, str(e)) from None
+
+
 def run(args):
+    value, source = discovery(args)
+    print(f"[INFO] [launch]: DDS discovery range {value} ({source})", flush=True)
     sim = args.use_sim_time or args.what == "demo"
     procs = launch.graph_procs(use_sim_time=sim, executor=False if args.no_executor else None,
                                params=parse_params(args.param))

@@ -16,12 +16,13 @@ import tempfile
 import time
 from pathlib import Path
 
+from apo_bringup import launch
+from apo_bringup.cli_launch import add_graph_options, bundled_bag, discovery, parse_params, play_proc
 from apo_contacts.contacts import Contact, format_contact_set
 from apo_contacts.errors import InputError
 from apo_msgs_py import bag as bagio
 from apo_msgs_py import convert as cv
-from apo_msgs_py import graph, launch, topics
-from apo_msgs_py.cli_launch import add_param_option, bundled_bag, parse_params, play_proc
+from apo_msgs_py import graph, topics
 
 FINAL_STATES = ("done", "refused", "stopped", "failed")
 PROGRESS_EVERY = 8  # observations between progress lines
@@ -37,7 +38,7 @@ def register(parser):
     parser.add_argument("--output", default=None, help="output folder to create (default ./apo-demo-<time>)")
     parser.add_argument("--no-executor", action="store_true", help="leave the executor out")
     parser.add_argument("--timeout", type=float, default=300.0, help="give up after this many seconds")
-    add_param_option(parser)
+    add_graph_options(parser)
     parser.set_defaults(func=run)
 
 
@@ -143,11 +144,13 @@ def run(args):
     out = Path(args.output or datetime.datetime.now().strftime("apo-demo-%Y%m%d-%H%M%S"))
     if out.exists():
         raise InputError(out, None, "exists already (not overwriting)")
+    discovery_range, source = discovery(args)
     executor = False if args.no_executor else launch.has_module("apo_execution.executor_node")
     params = parse_params(args.param)
     procs = launch.graph_procs(use_sim_time=True, executor=executor, params=params)
     print(f"apo demo: replaying {bag} at rate {args.rate:g} through "
-          f"{', '.join(p.name for p in procs)} (ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID', '0')})", flush=True)
+          f"{', '.join(p.name for p in procs)} (ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID', '0')}, "
+          f"DDS discovery range {discovery_range} ({source}))", flush=True)
     if args.no_executor:
         print("apo demo: executor left out (--no-executor): running without it", flush=True)
     elif not executor:
