@@ -1,11 +1,13 @@
 """``executor`` node: validates the modeled path and runs it on the simulated gantry.
 
 Subscribes ``scene`` (or parameter ``scene_file``), ``model/json`` (segments, for the hybrid
-mode), ``model/path`` (latched; each new path is one execution request) and ``executor/stop``.
-Publishes ``gantry/joint_states`` while a gantry exists, the commanded ``gantry/joint_trajectory``
-once a path is accepted, and ``executor/status`` (latched): waiting, refused (with the reason;
-the robot does not move), executing, stopped, done (the execution result of formats.md).
-The simulation advances on a steady timer, ``real_time_factor`` times faster than the wall.
+mode) and ``model/path`` (latched; each new path is one execution request); offers the service
+``~/stop`` (std_srvs/Trigger: halt the running execution where it is). Publishes
+``gantry/joint_states`` while the gantry moves and once when it comes to rest, the commanded
+``gantry/joint_trajectory`` once a path is accepted, and ``executor/status`` (latched): waiting,
+refused (with the reason; the robot does not move), executing, stopped, done (the execution
+result of formats.md). The simulation advances on a steady timer, ``real_time_factor`` times
+faster than the wall, that runs only during an execution (the idle node sleeps).
 """
 
 import numpy as np
@@ -24,6 +26,7 @@ RESULT_SKIP = ("joint_states",)  # bulky result fields left out of the status me
 def make_node():
     from rclpy.clock import Clock, ClockType
     from rclpy.node import Node
+    from std_srvs.srv import Trigger
 
     from apo_msgs_py import convert as cv
     from apo_msgs_py import topics
@@ -58,8 +61,8 @@ def make_node():
             self.pub_traj = publisher(self, topics.GANTRY_TRAJECTORY)
             self.pub_status = publisher(self, topics.EXECUTOR_STATUS)
             self.subs = [subscribe(self, topics.MODEL_JSON, self.on_model_json),
-                         subscribe(self, topics.MODEL_PATH, self.on_path),
-                         subscribe(self, topics.EXECUTOR_STOP, self.on_stop)]
+                         subscribe(self, topics.MODEL_PATH, self.on_path)]
+            self.srv_stop = self.create_service(Trigger, "~/stop", self.on_stop)
             if self.scene_file:
                 self.set_scene(load_scene(self.scene_file))
             else:
@@ -67,6 +70,7 @@ def make_node():
             self.status("waiting", {"reason": "" if self.scene else "waiting for a scene"})
             self.timer = self.create_timer(1.0 / self.rate_hz, self.on_timer,
                                            clock=Clock(clock_type=ClockType.STEADY_TIME))
+            self.timer.cancel()  # started by an accepted path, cancelled once the gantry is at rest
 
         # --- inputs ---------------------------------------------------------------------
         def set_scene(self, scene):
@@ -92,7 +96,7 @@ def make_node():
                 self.pending_path = msg
                 return
             if self.execution is not None and not self.execution.done:
-                self.refuse("model/path", "busy: an execution is running (publish executor/stop first)")
+                self.refuse("model/path", "busy: an execution is running (call the executor/stop service first)")
                 return
             rows = cv.path_from_msg(msg)
             try:
@@ -113,10 +117,14 @@ def make_node():
                     return model_from_json({**m, "path": rows.tolist()}, "topic model/json", self.table)
             return path_from_poses(rows[:, 0], rows[:, 1:], "topic model/path")
 
-        def on_stop(self, _msg):
+        def on_stop(self, _request, response):
             if self.execution is not None and not self.execution.done:
                 self.execution.stop()
                 self.get_logger().warning("stop requested: holding position")
+                response.success, response.message = True, "stopping: holding position"
+            else:
+                response.success, response.message = False, "no execution is running"
+            return response
 
         # --- execution ------------------------------------------------------------------
         def start(self, path):
@@ -133,6 +141,7 @@ def make_node():
             self.pub_traj.publish(cv.trajectory_to_msg(tr.t, tr.q, stamp=self.now_s(),
                                                        joint_names=JOINT_NAMES))
             self.status("executing", {"trajectory_duration_s": tr.duration, "waypoints": len(tr.t)})
+            self.timer.reset()
             self.get_logger().info(f"executing {len(tr.t)} waypoints over {tr.duration:.2f} s ({self.cfg.mode})")
 
         def refuse(self, where, reason):
@@ -150,6 +159,8 @@ def make_node():
                     self.finish(ex)
             q, qd = ex.sim.state()
             self.pub_state.publish(cv.joint_state_to_msg(self.now_s(), q, qd, joint_names=JOINT_NAMES))
+            if ex.done:
+                self.timer.cancel()  # at rest: nothing changes until the next path
 
         def finish(self, ex):
             res = {k: v for k, v in ex.result().items() if k not in RESULT_SKIP}

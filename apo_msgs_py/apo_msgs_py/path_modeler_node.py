@@ -25,8 +25,6 @@ from apo_contacts.scene import load_scene
 from apo_cspace import model as core
 from apo_cspace.incremental import IncrementalModeler
 
-STEP_S = 0.005  # steady-clock check period of the end/quiet timers
-
 
 def make_node():
     from rclpy.clock import Clock, ClockType
@@ -49,6 +47,7 @@ def make_node():
                 raise InputError("parameters", None, "sigma_m, end_grace_s and quiet_period_s must be >= 0")
             self.scene = None
             self.pending = []
+            self.timer = None  # one-shot steady timer of the next end/quiet deadline; none while idle
             self.reset()
             self.pub_json = publisher(self, topics.MODEL_JSON)
             self.pub_segments = publisher(self, topics.MODEL_SEGMENTS)
@@ -60,7 +59,6 @@ def make_node():
                 self.set_scene(load_scene(self.scene_file))
             else:
                 self.sub_scene = subscribe(self, topics.SCENE, self.on_scene)
-            self.timer = self.create_timer(STEP_S, self.on_timer, clock=Clock(clock_type=ClockType.STEADY_TIME))
             if self.scene is None:
                 self.get_logger().info("waiting for the scene on `scene` (or set -p scene_file:=...)")
 
@@ -102,6 +100,7 @@ def make_node():
             self.last_obs = time.monotonic()
             if self.end_t is not None and self.t and self.t[-1] >= self.end_t:
                 self.finish()
+            self.arm()
 
         def publish_segments_so_far(self, stamp):
             if self.incremental is None:
@@ -126,18 +125,30 @@ def make_node():
             self.end_t = cv.stamp_from_msg(msg.stamp) - 1e-9
             if self.t and self.t[-1] >= self.end_t:
                 self.finish()
+            self.arm()
+
+        def arm(self):
+            """(Re)start the one-shot timer of the nearest deadline (end grace, quiet period) of the
+            current demonstration; with no observation there is no timer (the idle node sleeps)."""
+            if self.timer is not None:
+                self.destroy_timer(self.timer)
+                self.timer = None
+            waits = ([self.end_grace_s] if self.end_t is not None else []) + [self.quiet_period_s or float("inf")]
+            if not self.t or min(waits) == float("inf"):
+                return
+            due_s = max(self.last_obs + min(waits) - time.monotonic(), 1e-3)
+            self.timer = self.create_timer(due_s, self.on_timer, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
         def on_timer(self):
-            if not self.t:
-                return
-            quiet = time.monotonic() - self.last_obs
-            if self.end_t is not None and quiet >= self.end_grace_s:
+            quiet = time.monotonic() - self.last_obs if self.t else 0.0
+            if self.end_t is not None and self.t and quiet >= self.end_grace_s:
                 self.get_logger().warning(f"demo/end came but not its last observation (t = {self.end_t:.3f} s): "
                                           f"modeling the {len(self.t)} that came")
                 self.finish()
-            elif self.quiet_period_s and quiet >= self.quiet_period_s:
+            elif self.quiet_period_s and self.t and quiet >= self.quiet_period_s:
                 self.get_logger().info(f"no observation for {self.quiet_period_s} s: modeling what came")
                 self.finish()
+            self.arm()  # one-shot: the deadline still ahead, or no timer once the model is built
 
         def finish(self):
             t, incremental = np.array(self.t), self.incremental

@@ -113,7 +113,6 @@ GANTRY_TRAJECTORY = _t("gantry/joint_trajectory", "trajectory_msgs/msg/JointTraj
 GANTRY_JOINT_STATES = _t("gantry/joint_states", "sensor_msgs/msg/JointState", STREAM, "gantry state")
 EXECUTOR_STATUS = _t("executor/status", "diagnostic_msgs/msg/DiagnosticArray", LATCHED,
                      "execution status/result (mapping apo.execution/1, see convert.py)")
-EXECUTOR_STOP = _t("executor/stop", "std_msgs/msg/Empty", STREAM, "stop the executor")
 CLOCK_TOPIC = _t("/clock", "rosgraph_msgs/msg/Clock", CLOCK, "simulated time from replay")
 
 
@@ -141,7 +140,7 @@ def tracker_pose(part):
 FIXED = (STEREO_LEFT_IMAGE, STEREO_RIGHT_IMAGE, STEREO_LEFT_INFO, STEREO_RIGHT_INFO, STEREO_EXTRINSIC_PRIOR,
          TRACKER_QUALITY,
          SCENE, CONTACTS, CONTACTS_MARKERS, MODEL_MARKERS, MODEL_PATH, MODEL_SEGMENTS, MODEL_JSON,
-         GROUND_TRUTH_CONTACTS, DEMO_END, GANTRY_TRAJECTORY, GANTRY_JOINT_STATES, EXECUTOR_STATUS, EXECUTOR_STOP, CLOCK_TOPIC)
+         GROUND_TRUTH_CONTACTS, DEMO_END, GANTRY_TRAJECTORY, GANTRY_JOINT_STATES, EXECUTOR_STATUS, CLOCK_TOPIC)
 
 
 def lookup(name):

@@ -1,5 +1,5 @@
 """The executor node over DDS (real process): valid path runs, invalid is refused without motion,
-stop halts, SIGINT/SIGTERM exit cleanly."""
+the stop service halts, the idle node publishes nothing, SIGINT/SIGTERM exit cleanly."""
 
 import json
 import os
@@ -41,7 +41,10 @@ def graph(tmp_path_factory):
         (topics.GANTRY_JOINT_STATES, lambda m: got["states"].append(cv.joint_state_from_msg(m))),
         (topics.GANTRY_TRAJECTORY, lambda m: got["traj"].append(m)))]
     pubs = {t.name: node.create_publisher(t.msg_class(), t.name, t.qos_profile())
-            for t in (topics.MODEL_JSON, topics.MODEL_PATH, topics.EXECUTOR_STOP)}
+            for t in (topics.MODEL_JSON, topics.MODEL_PATH)}
+    from std_srvs.srv import Trigger
+
+    stop = node.create_client(Trigger, "/executor/stop")
 
     def send(model):
         pubs["model/json"].publish(cv.json_to_msg(model))
@@ -57,7 +60,15 @@ def graph(tmp_path_factory):
 
     assert wait(lambda: any(s["state"] == "waiting" for s in got["status"])), "executor did not come up"
     assert wait(lambda: pubs["model/path"].get_subscription_count() > 0)
-    yield {"node": node, "subs": subs, "got": got, "send": send, "wait": wait, "pubs": pubs, "proc": proc}
+    assert wait(stop.service_is_ready), "no executor/stop service"
+
+    def call_stop():
+        future = stop.call_async(Trigger.Request())
+        assert wait(future.done), "executor/stop did not answer"
+        return future.result()
+
+    yield {"node": node, "subs": subs, "got": got, "send": send, "wait": wait, "pubs": pubs, "proc": proc,
+           "stop": call_stop}
     node.destroy_node()
     rclpy.try_shutdown()
     if proc.poll() is None:
@@ -89,20 +100,22 @@ def test_valid_path_succeeds(graph):
 
 
 def test_stop_mid_path_halts(graph):
-    got, pubs = graph["got"], graph["pubs"]
-    from std_msgs.msg import Empty
-
+    got = graph["got"]
     graph["send"](insertion_model(start_y=0.05, n=120))
     assert graph["wait"](lambda: _last(got) == "executing")
     graph["wait"](lambda: False, timeout=0.3)
-    pubs["executor/stop"].publish(Empty())
+    reply = graph["stop"]()
+    assert reply.success, reply.message
     assert graph["wait"](lambda: _last(got) == "stopped")
     res = got["status"][-1]["fields"]
     assert res["success"] is False and res["stopped"] is True
+    graph["wait"](lambda: False, timeout=0.5)  # the state at rest arrives
     n = len(got["states"])
-    graph["wait"](lambda: len(got["states"]) > n + 5)
-    ys = [s["position"][1] for s in got["states"][n:]]
-    assert max(ys) - min(ys) < 1e-5 and ys[-1] > -0.015  # at rest, short of the goal
+    assert abs(got["states"][-1]["velocity"][1]) < 1e-3 and got["states"][-1]["position"][1] > -0.015  # short of the goal
+    graph["wait"](lambda: False, timeout=1.0)
+    assert len(got["states"]) == n  # at rest, the idle executor publishes nothing
+    again = graph["stop"]()
+    assert not again.success and "no execution" in again.message
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT], ids=["SIGINT"])
