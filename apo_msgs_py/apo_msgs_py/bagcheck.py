@@ -178,19 +178,16 @@ def _chunk(content, pos, length, scan):
         return "chunk header cut short"
     if t1 < t0:
         return f"chunk's message time range {t0}..{t1} ns runs backwards"
-    try:
-        if compression == "":
-            raw = data
-        elif compression == "zstd":
-            import zstandard
+    if compression not in ("", "zstd", "lz4"):
+        return f"chunk has unknown compression {compression[:16]!r}"
+    try:  # the mcap library's decompression (zstd, lz4)
+        from mcap.records import Chunk
+        from mcap.stream_reader import get_chunk_data_stream
 
-            raw = zstandard.ZstdDecompressor().decompress(data, max_output_size=size)
-        elif compression == "lz4":
-            import lz4.frame
-
-            raw = lz4.frame.decompress(data)
-        else:
-            return f"chunk has unknown compression {compression[:16]!r}"
+        chunk = Chunk(compression=compression, data=data, message_end_time=t1, message_start_time=t0,
+                      uncompressed_crc=crc, uncompressed_size=size)
+        stream, n = get_chunk_data_stream(chunk, validate_crc=False)
+        raw = bytes(stream.read(n))
     except Exception as e:  # noqa: BLE001 - the decompressors raise their own error types
         return f"chunk does not decompress ({type(e).__name__})"
     if len(raw) != size:

@@ -12,7 +12,7 @@ import os
 
 from apo_contacts.errors import InputError
 from apo_contacts.inputs import values as v
-from apo_contacts.inputs.files import parse_yaml, read_text
+from apo_contacts.inputs.files import read_text
 
 METADATA = "metadata.yaml"
 ROOT = "rosbag2_bagfile_information"
@@ -94,3 +94,21 @@ def parse_qos(value, source, where):
             q["depth"] = v.integer(q["depth"], source, f"{w}.depth", 0, 1 << 31)
         out.append(q)
     return out
+
+
+def parse_yaml(text, source, where=None, what="YAML"):
+    """Parsed YAML (safe loader); an error is shortened to one line: its place and problem."""
+    import yaml
+
+    try:
+        return yaml.safe_load(text)
+    except yaml.MarkedYAMLError as e:
+        mark = e.problem_mark or e.context_mark
+        place = f"line {mark.line + 1} column {mark.column + 1}" if mark else None
+        if where:
+            place = f"{where}: {place}" if place else where
+        problem = " ".join(str(e.problem or e.context or "malformed").split())
+        raise InputError(source, place, f"malformed {what} ({problem})") from None
+    except (yaml.YAMLError, RecursionError, ValueError, TypeError) as e:
+        problem = " ".join(str(e).split())[:120] or type(e).__name__
+        raise InputError(source, where, f"malformed {what} ({problem})") from None

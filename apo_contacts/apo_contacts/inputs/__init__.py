@@ -1,6 +1,6 @@
 """The input-checking layer: one module per file kind, each rule written once.
 
-- ``files``: reading a named file as text, JSON or YAML (unreadable, a folder, non-UTF-8,
+- ``files``: reading a named file as text or JSON (unreadable, a folder, non-UTF-8,
   malformed, too deeply nested): always an ``InputError`` of one line.
 - ``values``: the typed field checks every kind uses (finite numbers in a range, strings,
   lists, mappings), with the field's place in the message.

@@ -1,11 +1,14 @@
-"""Reading a named input file as text, JSON or YAML; every failure is one InputError line."""
+"""Reading a named input file as text or JSON; every failure is one InputError line.
+
+(YAML, which only bags use, is read by ``apo_msgs_py.bagmeta`` on ``read_text``.)
+"""
 
 import json
 import os
 
 from apo_contacts.errors import InputError
 
-MAX_NESTING = 200  # JSON/YAML deeper than this is not a file of ours (and overflows the parser)
+MAX_NESTING = 200  # JSON deeper than this is not a file of ours (and overflows the parser)
 
 
 def read_text(path, what):
@@ -48,29 +51,6 @@ def parse_json(text, source):
 def read_json(path, what):
     """Parse a JSON file (see read_text and parse_json)."""
     return parse_json(read_text(path, what), path)
-
-
-def parse_yaml(text, source, where=None, what="YAML"):
-    """Parsed YAML (safe loader); an error is shortened to one line: its place and problem."""
-    import yaml
-
-    try:
-        return yaml.safe_load(text)
-    except yaml.MarkedYAMLError as e:
-        mark = e.problem_mark or e.context_mark
-        place = f"line {mark.line + 1} column {mark.column + 1}" if mark else None
-        if where:
-            place = f"{where}: {place}" if place else where
-        problem = " ".join(str(e.problem or e.context or "malformed").split())
-        raise InputError(source, place, f"malformed {what} ({problem})") from None
-    except (yaml.YAMLError, RecursionError, ValueError, TypeError) as e:
-        problem = " ".join(str(e).split())[:120] or type(e).__name__
-        raise InputError(source, where, f"malformed {what} ({problem})") from None
-
-
-def read_yaml(path, what):
-    """Parse a YAML file (see read_text and parse_yaml)."""
-    return parse_yaml(read_text(path, what), path, what=what)
 
 
 def _depth(data, limit=MAX_NESTING + 1):
