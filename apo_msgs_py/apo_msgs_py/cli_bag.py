@@ -1,4 +1,4 @@
-"""``apo bag info|play|record|export|generate``: rosbag2 MCAP bag folders (like ``ros2 bag``)."""
+"""``apo bag info|play|record|reindex|export|generate``: rosbag2 MCAP bag folders (like ``ros2 bag``)."""
 
 import datetime
 import math
@@ -13,11 +13,14 @@ PAD = 19  # rosbag2's label column
 
 
 def register(parser):
-    """Bags: info, play, record (rosbag2 folders: metadata.yaml v9 + MCAP), export, generate."""
+    """Bags: info, play, record, reindex (rosbag2 folders: metadata.yaml v9 + MCAP), export, generate."""
     sub = parser.add_subparsers(dest="verb", metavar="VERB")
     p = sub.add_parser("info", help="print what a bag holds (ros2 bag info layout)")
     p.add_argument("bag")
     p.set_defaults(func=run_info)
+    p = sub.add_parser("reindex", help="rebuild metadata.yaml and a complete MCAP file of a bag whose recorder died")
+    p.add_argument("bag")
+    p.set_defaults(func=run_reindex)
     p = sub.add_parser("play", help="replay a bag onto the graph")
     p.add_argument("bag")
     p.add_argument("-r", "--rate", type=float, default=1.0, help="rate factor (default 1)")
@@ -31,7 +34,8 @@ def register(parser):
                         "subscribers (default 1), then --delay")
     p.add_argument("--wait-timeout", type=float, default=10.0)
     p.set_defaults(func=run_play)
-    p = sub.add_parser("record", help="record topics into a new bag (crash-safe)")
+    p = sub.add_parser("record", help="record topics into a new bag (chunked MCAP; a killed recording "
+                                      "loses its last chunk, apo bag reindex completes it)")
     p.add_argument("topics", nargs="*", help="topics to record")
     p.add_argument("-a", "--all", action="store_true", help="record every topic that appears")
     p.add_argument("-o", "--output", default=None, help="bag folder (default rosbag2_YYYY_MM_DD-HH_MM_SS)")
@@ -56,6 +60,7 @@ def register(parser):
 # --- info ------------------------------------------------------------------------------------
 
 def _size(n):
+    """rosbag2's file size text: B without decimals, then KiB .. TiB with one."""
     units, i, x = ["B", "KiB", "MiB", "GiB", "TiB"], 0, float(n)
     while x >= 1024 and i < 4:
         x, i = x / 1024, i + 1
@@ -63,37 +68,78 @@ def _size(n):
 
 
 def _secs(ns):
-    return f"{ns // 1_000_000_000}.{(ns % 1_000_000_000) // 1_000_000}"
+    """``S.NNNNNNNNN`` (nine digits, as rosbag2 prints times in seconds)."""
+    return f"{ns // 1_000_000_000}.{ns % 1_000_000_000:09d}"
 
 
 def _when(ns):
-    d = datetime.datetime.fromtimestamp(ns // 1_000_000_000)
-    return f"{d.strftime('%b %e %Y %H:%M:%S')}.{(ns % 1_000_000_000) // 1_000_000} ({_secs(ns)})"
+    """rosbag2's time point: ``Mon dd YYYY HH:MM:SS.NNNNNNNNN (S.NNNNNNNNN)`` in local time."""
+    t = time.localtime(ns // 1_000_000_000)
+    return f"{time.strftime('%b %e %Y', t)} {time.strftime('%H:%M:%S', t)}.{ns % 1_000_000_000:09d} ({_secs(ns)})"
+
+
+def _is_service_event(name, type_name):
+    return "/srv/" in type_name and type_name.endswith("_Event") and name.endswith("/_service_event")
+
+
+def info_metadata(info):
+    """What ``ros2 bag info`` reports on: metadata.yaml when the bag has one (rosbag2 reads only
+    that), else the scan of the MCAP file (as rosbag2's storage reports a bare file)."""
+    meta = info["metadata"]
+    if meta:
+        rows = [(r["topic_metadata"]["name"], r["topic_metadata"]["type"], int(r["message_count"]),
+                 r["topic_metadata"].get("serialization_format", "cdr"))
+                for r in meta.get("topics_with_message_count") or []]
+        return {"files": list(meta.get("relative_file_paths") or []), "storage": meta.get("storage_identifier", ""),
+                "distro": meta.get("ros_distro") or "unknown", "duration": int(meta["duration"]["nanoseconds"]),
+                "start": int(meta["starting_time"]["nanoseconds_since_epoch"]),
+                "count": int(meta.get("message_count", 0)), "topics": rows}
+    return {"files": [info["file"].name], "storage": "mcap", "distro": "unknown",
+            "duration": info["end_ns"] - info["start_ns"], "start": info["start_ns"], "count": info["count"],
+            "topics": [(t.name, t.type, t.count, "cdr") for t in info["topics"]]}
 
 
 def format_info(info):
-    """The ros2 bag info text of a BagReader.info() dict."""
-    meta = info["metadata"] or {}
-    lines = ["", f"{'Files:':<{PAD}}{info['file'].name}", f"{'Bag size:':<{PAD}}{_size(info['size'])}",
-             f"{'Storage id:':<{PAD}}mcap", f"{'ROS Distro:':<{PAD}}{meta.get('ros_distro') or 'unknown'}",
-             f"{'Duration:':<{PAD}}{_secs(info['end_ns'] - info['start_ns'])}s",
-             f"{'Start:':<{PAD}}{_when(info['start_ns'])}", f"{'End:':<{PAD}}{_when(info['end_ns'])}",
-             f"{'Messages:':<{PAD}}{info['count']}"]
-    rows = [f"Topic: {t.name} | Type: {t.type} | Count: {t.count} | Serialization Format: cdr"
-            for t in info["topics"]]
+    """The text ``ros2 bag info`` prints for a BagReader.info() dict (rosbag2_py's
+    format_bag_meta_data: labels padded to 19, times to the nanosecond, services apart)."""
+    m = info_metadata(info)
+    pad = " " * PAD
+    services = [(n[: -len("/_service_event")], t[: -len("_Event")], c, f) for n, t, c, f in m["topics"]
+                if _is_service_event(n, t)]
+    plain = [r for r in m["topics"] if not _is_service_event(r[0], r[1])]
+    lines = ["", f"{'Files:':<{PAD}}" + (m["files"][0] if m["files"] else "")]
+    lines += [pad + f for f in m["files"][1:]]
+    lines += [f"{'Bag size:':<{PAD}}{_size(info['bag_size'])}", f"{'Storage id:':<{PAD}}{m['storage']}",
+              f"{'ROS Distro:':<{PAD}}{m['distro']}", f"{'Duration:':<{PAD}}{_secs(m['duration'])}s",
+              f"{'Start:':<{PAD}}{_when(m['start'])}", f"{'End:':<{PAD}}{_when(m['start'] + m['duration'])}",
+              f"{'Messages:':<{PAD}}{m['count'] - sum(c for _, _, c, _ in services)}"]
+    rows = [f"Topic: {n} | Type: {t} | Count: {c} | Serialization Format: {f}" for n, t, c, f in plain]
     lines.append(f"{'Topic information:':<{PAD}}" + (rows[0] if rows else ""))
-    lines += [" " * PAD + r for r in rows[1:]]
-    if meta and meta.get("message_count") != info["count"]:
-        lines.append(f"{'Note:':<{PAD}}metadata.yaml lists {meta.get('message_count')} messages, "
-                     f"the MCAP file holds {info['count']} readable")
+    lines += [pad + r for r in rows[1:]]
+    lines.append(f"{'Service:':<{PAD}}{len(services)}")
+    rows = [f"Service: {n} | Type: {t} | Event Count: {c} | Serialization Format: {f}" for n, t, c, f in services]
+    lines.append("Service information: " + (rows[0] if rows else ""))
+    lines += [" " * (PAD + 2) + r for r in rows[1:]]
     return "\n".join(lines)
 
 
 def run_info(args):
     info = bagio.BagReader(args.bag).info()
     print(format_info(info), flush=True)
+    meta = info["metadata"]
+    if meta and int(meta.get("message_count", 0)) != info["count"] and not info["damage"]:
+        print(f"apo bag info: note: {args.bag}: {bagio.METADATA} lists {meta.get('message_count')} messages, "
+              f"the MCAP file holds {info['count']} (apo bag reindex rewrites it)", file=sys.stderr, flush=True)
     if info["damage"]:
-        raise bagio.BagError(args.bag, f"{info['damage']}; {info['count']} messages before it are readable")
+        raise bagio.BagError(args.bag, f"{info['damage']}; {info['count']} messages before it are readable "
+                                       "(apo bag reindex keeps them and completes the file)")
+    return 0
+
+
+def run_reindex(args):
+    n, damage = bagio.reindex(args.bag)
+    lost = f"; {damage}: the rest of the file is lost" if damage else ""
+    print(f"[INFO] [apo_bag_reindex]: {args.bag}: {n} messages indexed{lost}", flush=True)
     return 0
 
 
@@ -142,13 +188,13 @@ def run_record(args):
     out = args.output or datetime.datetime.now().strftime("rosbag2_%Y_%m_%d-%H_%M_%S")
     if Path(out).exists():
         raise InputError(out, None, "exists already (not overwriting)")
-    wanted = [graph.absolute(t) for t in args.topics]
+    wanted = {graph.absolute(t) for t in args.topics}
     with graph.tool_node("record") as node:
         rec = bagio.Recorder(out, custom_data={"apo.recorder": "apo bag record"})
         subs = {}
         t0 = time.monotonic()
 
-        def add(name, type_name):
+        def add(name, type_name, offered):
             try:
                 cls = topics.msg_class(type_name)
                 bagio.msgdef(type_name)
@@ -157,25 +203,28 @@ def run_record(args):
                       file=sys.stderr, flush=True)
                 subs[name] = None
                 return
-            reg = topics.lookup(name)
-            qos = graph.offered_qos(node, name, reg.qos_profile() if reg else topics.qos_profile(topics.STREAM))
-            rec.add_topic(name, type_name, _qos_dict(qos))
+            # stored: what each publisher offers (as rosbag2 does); subscribed: compatible with all
+            rec.add_topic(name, type_name, [bagio.rclpy_qos_dict(i.qos_profile) for i in offered])
+            qos = graph.offered_qos(node, name, topics.qos_profile(topics.STREAM))
 
             def on_msg(raw, name=name):
                 rec.write(name, node.get_clock().now().nanoseconds, raw)
 
             subs[name] = node.create_subscription(cls, name, on_msg, qos, raw=True)
-            print(f"[INFO] [apo_bag_record]: subscribed to topic '{name}'", flush=True)
+            print(f"[INFO] [apo_bag_record]: Subscribed to topic '{name}'", flush=True)
 
         def poll():
             for name, types in graph.topic_types(node).items():
                 if name in subs or (not args.all and name not in wanted) or name in ("/rosout", "/parameter_events"):
                     continue
-                add(name, types[0])
+                offered = node.get_publishers_info_by_topic(name)
+                if offered:  # a topic is recorded once it has a publisher (its QoS is known then)
+                    add(name, types[0], offered)
+            rec.tick()
             done = args.max_messages and rec.message_count >= args.max_messages
             return bool(done or (args.duration and time.monotonic() - t0 >= args.duration))
 
-        print(f"[INFO] [apo_bag_record]: recording to '{out}'", flush=True)
+        print(f"[INFO] [apo_bag_record]: Recording to '{out}'", flush=True)
         try:
             while graph.ok():
                 if poll():
@@ -187,13 +236,6 @@ def run_record(args):
         print(f"[INFO] [apo_bag_record]: recorded {rec.message_count} messages on "
               f"{len(rec.topics)} topics to '{out}'", flush=True)
     return 0
-
-
-def _qos_dict(q):
-    d = bagio.qos_dict(bagio.topics.STREAM)
-    d.update(history=q.history.name.lower(), depth=int(q.depth), reliability=q.reliability.name.lower(),
-             durability=q.durability.name.lower())
-    return d
 
 
 # --- export / generate -----------------------------------------------------------------------
@@ -211,7 +253,7 @@ def run_export(args):
     if not t:
         raise bagio.BagError(args.bag, f"no messages on {topic}")
     if args.scene:
-        scenes = bagio.read_bag(args.bag, ["/" + topics.SCENE.name])
+        scenes = bagio.read_bag(args.bag, [topics.SCENE.name])
         write_json(args.scene, cv.json_from_msg(deserialize_message(scenes[-1][3], topics.SCENE.msg_class())))
     write_observations(args.csv, t, poses)
     print(f"apo bag export: {len(t)} observations from {topic} -> {args.csv}")

@@ -32,7 +32,8 @@ class Player:
         self.path = path
         self.reader = bagio.BagReader(path)
         self.info = self.reader.info()  # scan once: topics, types, damage
-        names = {t.name for t in self.info["topics"]}
+        names = {t.name for t in self.info["topics"]}  # fully qualified, as the reader gives them
+        topic_names = [bagio.qualified(t) for t in topic_names] if topic_names else None
         if topic_names:
             missing = sorted(set(topic_names) - names)
             if missing:

@@ -1,4 +1,4 @@
-"""Stereo bags: rosbag2 v9 MCAP folders written with rosbags, read tolerantly (no rclpy).
+"""Stereo bags: rosbag2 v9 MCAP folders (apo_msgs_py.bag's writer), read tolerantly (no rclpy).
 
 Written topics (names from DESIGN.md / apo_msgs_py.topics): ``stereo/{left,right}/image_raw``
 (sensor_msgs/Image mono8), ``stereo/{left,right}/camera_info``, ``ground_truth/<part>/pose``,
@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from apo_contacts.errors import InputError
-from apo_msgs_py.bag import rosbags_qos, topic_qos, typestore
+from apo_msgs_py.bag import Recorder, typestore
 from apo_perception.camera import camera_info_fields, rig_from_camera_info
 
 LEFT_IMAGE, RIGHT_IMAGE = "stereo/left/image_raw", "stereo/right/image_raw"
@@ -146,29 +146,20 @@ def transform_msg(t, parent, child, T4):
 # ---- writing ---------------------------------------------------------------------------------
 
 class StereoBagWriter:
-    """Writes a stereo bag into a temporary folder; ``close()`` renames it into place."""
+    """Writes a stereo bag (apo_msgs_py.bag.Recorder's format, zstd chunks, fully qualified
+    topic names) into a temporary folder; ``close()`` renames it into place."""
 
     def __init__(self, path, custom_data=None):
-        from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
-
         self.path = Path(path)
         if self.path.exists():
             raise InputError(self.path, None, "exists already (not overwriting)")
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.tmp = Path(tempfile.mkdtemp(prefix=f".{self.path.name}.", dir=self.path.parent))
-        self.writer = Writer(self.tmp / self.path.name, version=9, storage_plugin=StoragePlugin.MCAP)
-        self.writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
-        for k, v in (custom_data or {}).items():
-            self.writer.set_custom_data(str(k), str(v))
-        self.writer.open()
-        self.conns = {}
+        self.writer = Recorder(self.tmp / self.path.name, custom_data, compression="zstd", chunk_age_s=float("inf"))
 
     def write(self, topic, type_name, t, msg):
-        if topic not in self.conns:
-            qos = rosbags_qos(topic_qos(topic))
-            self.conns[topic] = self.writer.add_connection(topic, type_name, typestore=typestore(), offered_qos_profiles=[qos])
-        ns = int(round(t * 1e9))
-        self.writer.write(self.conns[topic], ns, typestore().serialize_cdr(msg, type_name))
+        self.writer.add_topic(topic, type_name)
+        self.writer.write(topic, int(round(t * 1e9)), typestore().serialize_cdr(msg, type_name))
 
     def close(self):
         self.writer.close()

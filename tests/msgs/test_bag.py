@@ -1,4 +1,4 @@
-"""Bag IO: rosbags-written bags read back by mcap (and the other way round), damage handling."""
+"""Bag IO: bags read back by rosbags and mcap's indexed reader, killed recordings, damage handling."""
 
 import shutil
 import signal
@@ -39,7 +39,7 @@ def small_records(n=5):
     return out
 
 
-def test_rosbags_written_bag_reads_back_with_mcap(tmp_path):
+def test_written_bag_reads_back_with_rosbags_and_mcap(tmp_path):
     recs = small_records()
     bagio.write_bag(tmp_path / "b", recs, custom_data={"k": "v"})
     meta = yaml.safe_load((tmp_path / "b" / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
@@ -71,23 +71,83 @@ def test_recorder_bag_reads_back_with_rosbags(tmp_path):
     assert info["metadata"]["message_count"] == 6
 
 
-def test_killed_recorder_leaves_a_readable_bag(tmp_path):
+def _indexed(path):
+    """(messages, metadata record names, chunk count) through mcap's indexed reader (summary)."""
+    from mcap.reader import make_reader
+
+    mcap = next(Path(path).glob("*.mcap"))
+    with open(mcap, "rb") as f:
+        r = make_reader(f)
+        summary = r.get_summary()
+        assert summary is not None  # an indexed reader needs the summary
+        msgs = [(ch.topic, m.log_time, m.data) for _, ch, m in r.iter_messages(log_time_order=False)]
+        meta = {m.name: m.metadata for m in r.iter_metadata()}
+        return msgs, meta, len(summary.chunk_indexes)
+
+
+def test_recorder_writes_chunked_indexed_mcap_as_rosbag2(tmp_path):
+    rec = bagio.Recorder(tmp_path / "r", chunk_bytes=300)
+    recs = [(t.lstrip("/"), ty, ns, raw) for t, ty, ns, raw in small_records()]  # relative names given
+    for topic, type_name, t, raw in recs:
+        rec.add_topic(topic, type_name)
+        rec.write(topic, t, raw)
+    rec.close()
+    msgs, meta, chunks = _indexed(tmp_path / "r")
+    assert chunks > 1 and [(t, ns, bytes(d)) for t, ns, d in msgs] == [("/" + t, ns, raw) for t, _, ns, raw in recs]
+    stored = yaml.safe_load(meta["rosbag2"]["serialized_metadata"])
+    assert stored["message_count"] == 6 and stored["ros_distro"] == "jazzy"
+    assert [r["topic_metadata"]["name"] for r in stored["topics_with_message_count"]] == ["/scene", "/logged/peg/pose"]
+    assert decoded(rosbags_records(tmp_path / "r")) == decoded(small_records())
+
+
+def test_killed_recorder_loses_only_its_last_chunk_and_reindex_completes_it(tmp_path):
+    from rosbags.highlevel import AnyReader
+
     script = (
         "import os, signal, sys\n"
         f"sys.path.insert(0, {str(Path(__file__).parent)!r})\n"
         "from test_bag import small_records\n"
         "from apo_msgs_py import bag as bagio\n"
-        "rec = bagio.Recorder(sys.argv[1])\n"
+        "rec = bagio.Recorder(sys.argv[1], chunk_bytes=1000)\n"
         "for topic, ty, t, raw in small_records(40):\n"
         "    rec.add_topic(topic, ty); rec.write(topic, t, raw)\n"
         "os.kill(os.getpid(), signal.SIGKILL)\n"
     )
     proc = subprocess.run([sys.executable, "-c", script, str(tmp_path / "k")], capture_output=True)
     assert proc.returncode == -signal.SIGKILL
+    with pytest.raises(Exception):  # noqa: B017,PT011 - no summary/footer: the standard reader refuses it
+        with AnyReader([tmp_path / "k"]) as r:
+            list(r.messages())
     reader = bagio.BagReader(tmp_path / "k")
     got = list(reader.messages())
-    assert decoded(got) == decoded(small_records(40))
-    assert "truncated" in reader.damage  # no MCAP footer: reported, yet every message is there
+    whole = small_records(40)
+    per_chunk = 1000 // (len(whole[1][3]) + 31) + 1
+    assert 41 - per_chunk <= len(got) < 41 and decoded(got) == decoded(whole[: len(got)])
+
+    fixed = run_apo("bag", "reindex", tmp_path / "k")
+    assert fixed.returncode == 0, fixed.stderr
+    assert f"{len(got)} messages indexed" in fixed.stdout
+    assert decoded(rosbags_records(tmp_path / "k")) == decoded(got)
+    msgs, meta, _ = _indexed(tmp_path / "k")
+    assert len(msgs) == len(got) and "rosbag2" in meta
+    info = bagio.BagReader(tmp_path / "k").info()
+    assert info["complete"] and info["metadata"]["message_count"] == len(got)
+
+
+def test_topics_select_by_relative_or_qualified_name():
+    assert bagio.read_bag(BUNDLED, ["scene"]) == bagio.read_bag(BUNDLED, ["/scene"])
+    assert len(bagio.read_bag(BUNDLED, ["logged/peg/pose", "/demo/end"])) == 65
+
+
+def test_every_bundled_bag_stores_qualified_names_and_jazzy():
+    for path in sorted((REPO / "bags").iterdir()):
+        if not path.is_dir():
+            continue
+        meta = yaml.safe_load((path / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+        names = [r["topic_metadata"]["name"] for r in meta["topics_with_message_count"]]
+        assert meta["ros_distro"] == "jazzy" and all(n.startswith("/") for n in names), path
+        msgs, rec, _ = _indexed(path)
+        assert {t for t, _, _ in msgs} == set(names) and len(msgs) == meta["message_count"] and "rosbag2" in rec
 
 
 def test_bundled_bag_holds_the_demonstration():
@@ -102,7 +162,7 @@ def test_bundled_bag_holds_the_demonstration():
 def _copy_bag(tmp_path):
     dst = tmp_path / "copy"
     shutil.copytree(BUNDLED, dst)
-    return dst, dst / "peg_in_hole_poses.mcap"
+    return dst, next(dst.glob("*.mcap"))
 
 
 def test_truncated_bag_reads_up_to_the_damage(tmp_path):
@@ -209,10 +269,10 @@ V9_FIELDS = {"version", "storage_identifier", "duration", "starting_time", "mess
 TOPIC_FIELDS = {"name", "type", "serialization_format", "offered_qos_profiles", "type_description_hash"}
 
 
-@pytest.mark.parametrize("writer", ["rosbags", "recorder"])
+@pytest.mark.parametrize("writer", ["write_bag", "recorder"])
 def test_metadata_has_every_field_rosbag2_v9_requires(tmp_path, writer):
     recs = small_records()
-    if writer == "rosbags":
+    if writer == "write_bag":
         bagio.write_bag(tmp_path / "m", recs, custom_data={"k": "v"})
     else:
         rec = bagio.Recorder(tmp_path / "m")

@@ -31,15 +31,17 @@ def test_bag_topics_and_rosbags_read_back(short_bag):
     from rosbags.highlevel import AnyReader
 
     path, scene, poses = short_bag
+    q = lambda t: "/" + t.lstrip("/")  # noqa: E731 - bags store fully qualified names, as rosbag2
     with AnyReader([path]) as reader:
         topics = {c.topic: c.msgtype for c in reader.connections}
         counts = {c.topic: c.msgcount for c in reader.connections}
-        info = next(reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages() if c.topic == bagio.RIGHT_INFO)
-    assert topics[bagio.LEFT_IMAGE] == "sensor_msgs/msg/Image"
-    assert topics[bagio.SCENE] == "std_msgs/msg/String"
-    assert topics[bagio.EXTRINSIC] == "geometry_msgs/msg/TransformStamped"
-    assert counts[bagio.LEFT_IMAGE] == counts[bagio.RIGHT_IMAGE] == len(poses)
-    assert counts[bagio.gt_topic(scene.moving.name)] == len(poses)
+        info = next(reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages() if c.topic == q(bagio.RIGHT_INFO))
+    assert all(t.startswith("/") for t in topics)
+    assert topics[q(bagio.LEFT_IMAGE)] == "sensor_msgs/msg/Image"
+    assert topics[q(bagio.SCENE)] == "std_msgs/msg/String"
+    assert topics[q(bagio.EXTRINSIC)] == "geometry_msgs/msg/TransformStamped"
+    assert counts[q(bagio.LEFT_IMAGE)] == counts[q(bagio.RIGHT_IMAGE)] == len(poses)
+    assert counts[q(bagio.gt_topic(scene.moving.name))] == len(poses)
     assert counts[bagio.CLOCK] == len(poses)
     assert info.width == 640 and info.p[3] < 0  # right camera: P[0,3] = -fx * baseline
     bag = bagio.StereoBag(path)
