@@ -191,6 +191,7 @@ class Recorder:
         self._schemas = {}
         self.start_ns, self.end_ns = None, None
         self._chunk_fill, self._chunk_t0 = 0, None
+        self._on_disk = ({}, None, None)
         self._last_meta = 0.0
         self._write_metadata()
 
@@ -227,8 +228,7 @@ class Recorder:
         A recorder calls this also while no message comes, so a chunk never waits long."""
         now = time.monotonic() if now is None else now
         if self._chunk_t0 is not None and (self._chunk_fill >= self.chunk_bytes or now - self._chunk_t0 >= self.chunk_age_s):
-            self._w.flush()  # finishes the chunk and its message indexes, flushes the file
-            self._chunk_fill, self._chunk_t0 = 0, None
+            self._flush_chunk()
             self._write_metadata()
         elif now - self._last_meta > self.METADATA_PERIOD_S:
             self._write_metadata()
@@ -237,11 +237,20 @@ class Recorder:
     def message_count(self):
         return sum(t.count for t in self.topics.values())
 
+    def _flush_chunk(self):
+        """Finish the chunk in progress (and its message indexes) and flush the file; from now on
+        metadata.yaml counts its messages."""
+        self._w.flush()
+        self._chunk_fill, self._chunk_t0 = 0, None
+        self._on_disk = ({t.name: t.count for t in self.topics.values()}, self.start_ns, self.end_ns)
+
     def metadata(self):
+        """The v9 metadata of what is on disk (messages of the chunk in progress are not)."""
+        counts, start, end = self._on_disk
         rows = [{"topic_metadata": {"name": t.name, "type": t.type, "serialization_format": "cdr",
                                     "offered_qos_profiles": t.qos, "type_description_hash": msgdef(t.type)[1]},
-                 "message_count": t.count} for t in self.topics.values()]
-        return _metadata(self.file_name, rows, self.start_ns or 0, self.end_ns or 0, self.custom_data)
+                 "message_count": counts.get(t.name, 0)} for t in self.topics.values()]
+        return _metadata(self.file_name, rows, start or 0, end or 0, self.custom_data)
 
     def _write_metadata(self):
         _atomic_write_text(self.path / METADATA, yaml.safe_dump(self.metadata(), sort_keys=False))
@@ -252,8 +261,8 @@ class Recorder:
         metadata.yaml."""
         if self._f.closed:
             return
+        self._flush_chunk()
         inner = self.metadata()["rosbag2_bagfile_information"]
-        self._w.flush()
         self._w.add_metadata("rosbag2", {"serialized_metadata": yaml.safe_dump(inner, sort_keys=False)})
         self._w.finish()
         self._f.close()

@@ -231,6 +231,11 @@ def run_record(args):
                     break
                 if not graph.spin_for(node, 0.1):
                     break
+        except KeyboardInterrupt:  # Ctrl-C / SIGTERM is how a recording ends: exit 0, like rosbag2
+            pass
+        except Exception:
+            if graph.ok():
+                raise  # rcl calls fail once Ctrl-C shut the context down: that is a stop too
         finally:
             rec.close()
         print(f"[INFO] [apo_bag_record]: recorded {rec.message_count} messages on "

@@ -63,7 +63,13 @@ def test_record_info_play_give_identical_messages(tmp_path, started, rclpy_node)
     assert got.decoded("/logged/peg/pose") == poses
 
 
-def test_killed_recorder_leaves_a_readable_bag(tmp_path, started):
+def test_killed_recording_loses_only_its_last_chunk_and_reindex_completes_it(tmp_path, started):
+    """A recording of a real publisher cut by SIGKILL: its complete chunks (closed at least once a
+    second) are on disk and metadata.yaml counts them; after ``apo bag reindex`` rosbags and
+    mcap's indexed reader read them all."""
+    from mcap.reader import make_reader
+    from rosbags.highlevel import AnyReader
+
     out = tmp_path / "killed"
     rec = started.start(apo_argv("bag", "record", "/logged/peg/pose", "-o", out))
     play = started.start(apo_argv("bag", "play", BUNDLED, "--rate", "1", "--topics", "/logged/peg/pose",
@@ -72,11 +78,26 @@ def test_killed_recorder_leaves_a_readable_bag(tmp_path, started):
     rec.send_signal(signal.SIGKILL)
     rec.wait(10)
     started.stop(play)
+    with pytest.raises(Exception):  # noqa: B017,PT011 - no summary yet: the standard reader refuses it
+        with AnyReader([out]) as r:
+            list(r.messages())
     reader = bagio.BagReader(out)
     got = decoded(list(reader.messages()))
-    assert len(got) >= 10 and reader.damage and "truncated" in reader.damage
     original = decoded(bagio.read_bag(BUNDLED), ["/logged/peg/pose"])
-    assert got == original[: len(got)]
+    first = original.index(got[0])  # a reader can match its writer after the first messages went out
+    assert len(got) >= 10 and got == original[first: first + len(got)]
+    assert reader.damage and "truncated" in reader.damage
+
+    fixed = run_apo("bag", "reindex", out)
+    assert fixed.returncode == 0 and f"{len(got)} messages indexed" in fixed.stdout, fixed.stdout + fixed.stderr
+    with AnyReader([out], default_typestore=bagio.typestore()) as r:
+        assert decoded([(c.topic, c.msgtype, t, raw) for c, t, raw in r.messages()]) == got
+    with open(next(out.glob("*.mcap")), "rb") as f:
+        indexed = make_reader(f)
+        assert indexed.get_summary() is not None and sum(1 for _ in indexed.iter_messages()) == len(got)
+        assert [m.name for m in indexed.iter_metadata()] == ["rosbag2"]
     info = run_apo("bag", "info", out)
-    assert info.returncode == 2 and f"Messages:          {len(got)}" in info.stdout
-    assert f"{len(got)} messages before it are readable" in info.stderr
+    assert info.returncode == 0 and f"Messages:          {len(got)}" in info.stdout, info.stdout + info.stderr
+    qos = yaml.safe_load((out / "metadata.yaml").read_text())["rosbag2_bagfile_information"][
+        "topics_with_message_count"][0]["topic_metadata"]["offered_qos_profiles"]
+    assert len(qos) == 1 and qos[0]["reliability"] == "reliable"  # what the player's publisher offers
