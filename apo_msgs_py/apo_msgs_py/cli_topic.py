@@ -198,10 +198,12 @@ def message_class(node, name, type_name=None):
     if types and len(types) > 1:
         raise ToolError(f"Cannot echo topic '{name}', as it contains more than one type: [{', '.join(types)}]")
     if not types:
-        print(f"WARNING: topic [{name}] does not appear to be published yet", flush=True)
         known = topics.lookup(name)
         if known is None:
+            print(f"WARNING: topic [{name}] does not appear to be published yet", flush=True)
             raise ToolError("Could not determine the type for the passed topic")
+        print(f"WARNING: topic [{name}] does not appear to be published yet; waiting with its APO registry "
+              f"type {known.type}", file=sys.stderr, flush=True)
         types = [known.type]
     try:
         return topics.msg_class(types[0])
