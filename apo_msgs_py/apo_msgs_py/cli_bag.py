@@ -205,7 +205,7 @@ def run_record(args):
                 return
             # stored: what each publisher offers (as rosbag2 does); subscribed: compatible with all
             rec.add_topic(name, type_name, [bagio.rclpy_qos_dict(i.qos_profile) for i in offered])
-            qos = graph.offered_qos(node, name, topics.qos_profile(topics.STREAM))
+            qos = graph.subscription_qos(node, name, topics.qos_profile(topics.STREAM))
 
             def on_msg(raw, name=name):
                 rec.write(name, node.get_clock().now().nanoseconds, raw)

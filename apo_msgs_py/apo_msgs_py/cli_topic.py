@@ -382,12 +382,18 @@ def run_hz(args):
     try:
         with _session(args, "hz") as node:
             name = expand(node, args.topic_name)
+            start = time.monotonic()
+            if name not in graph.topic_types(node, True):  # ros2cli's hz waits for the topic to appear
+                print(f"WARNING: topic [{name}] does not appear to be published yet", flush=True)
+                if not graph.spin_for(node, args.timeout or None, until=lambda: name in graph.topic_types(node, True)):
+                    return 0
+                if name not in graph.topic_types(node, True):
+                    return 0  # --timeout passed
             cls = message_class(node, name)
             meter = HzMeter(args.window_size)
             clock = Clock(clock_type=ClockType.SYSTEM_TIME) if args.use_wtime else node.get_clock()
             node.create_subscription(cls, name, lambda _raw: meter.add(clock.now().nanoseconds),
                                      qos_profile_sensor_data, raw=True)
-            start = time.monotonic()
             while graph.spin_for(node, 0.05):
                 line = meter.line()
                 if line:

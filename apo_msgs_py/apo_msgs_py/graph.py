@@ -73,7 +73,7 @@ def absolute(name):
     return name if name.startswith("/") else "/" + name
 
 
-def offered_qos(node, name, fallback):
+def subscription_qos(node, name, fallback):
     """A subscription QoS compatible with every publisher on ``name`` (like rosbag2's adaptation):
     reliable only if all offer reliable, transient local only if all offer it."""
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -97,6 +97,7 @@ SPIN_TIME_S = 0.5  # ros2cli's --spin-time default (DirectNode, no daemon)
 ANNOUNCE_S = 3.0
 STABLE_S = 1.0  # then the graph must be consistent and unchanged this long
 DISCOVERY_MAX_S = 15.0  # give up waiting for a settled graph after this long
+
 
 def add_discovery_arguments(parser):
     """ros2cli's DirectNode options: --spin-time, -s/--use-sim-time (and --no-daemon, accepted)."""
