@@ -123,3 +123,67 @@ def test_topic_list_verbose_block():
     assert _list_verbose(rows, True) == ("Published topics:\n * /a [std_msgs/msg/String] 1 publisher\n"
                                          " * /b [std_msgs/msg/Empty] 2 publishers\n")
     assert _list_verbose(rows, False) == "Subscribed topics:\n * /b [std_msgs/msg/Empty] 3 subscribers\n"
+
+
+class _FakeGraph:
+    """The graph queries ``graph.consistent`` makes, answered from tables."""
+
+    def __init__(self, nodes, pubs, readers):
+        self.nodes, self.pubs, self.readers = nodes, pubs, readers
+
+    def get_name(self):
+        return "_apo_topic_1"
+
+    def get_namespace(self):
+        return "/"
+
+    def get_publisher_names_and_types_by_node(self, name, ns):
+        return self.pubs.get(name, [])
+
+    def get_subscriber_names_and_types_by_node(self, name, ns):
+        return self.readers.get(name, [])
+
+    def get_service_names_and_types_by_node(self, name, ns):
+        return []
+
+
+def test_discovery_waits_until_nodes_and_endpoints_agree():
+    from apo_msgs_py.graph import UNKNOWN_NODE, consistent
+
+    rosout = [("/rosout", ["rcl_interfaces/msg/Log"])]
+    nodes = [("tracker", "/"), ("_apo_topic_1", "/"), ("_ros2cli_9", "/")]
+    topics_seen = [("/rosout", ("rcl_interfaces/msg/Log",), (("/", "tracker", b"1"),))]
+    full = _FakeGraph(nodes, {"tracker": rosout, "_ros2cli_9": rosout}, {"tracker": rosout})
+    assert consistent(full, (nodes, topics_seen, []))
+    # a node whose publications are not discovered yet (its subscriptions may be)
+    assert not consistent(_FakeGraph(nodes, {"_ros2cli_9": rosout}, {"tracker": rosout}), (nodes, topics_seen, []))
+    # a non-hidden node without any reader discovered yet (a hidden tool node needs none)
+    assert not consistent(_FakeGraph(nodes, {"tracker": rosout, "_ros2cli_9": rosout}, {}), (nodes, topics_seen, []))
+    # an endpoint whose node has not been announced yet
+    orphan = topics_seen + [("/x", ("std_msgs/msg/String",), (("/", UNKNOWN_NODE, b"2"),))]
+    assert not consistent(full, (nodes, orphan, []))
+
+
+def test_recorded_offered_qos_plays_back_as_keep_last():
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, ReliabilityPolicy
+
+    from apo_msgs_py.bag import rclpy_qos
+
+    # what a publisher's QoS looks like from the graph (Fast DDS does not say history or depth)
+    q = rclpy_qos({"history": "unknown", "depth": 0, "reliability": "reliable", "durability": "transient_local"})
+    assert (q.history, q.depth, q.reliability, q.durability) == (
+        HistoryPolicy.KEEP_LAST, 10, ReliabilityPolicy.RELIABLE, DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def test_offered_qos_is_stored_as_rosbag2_writes_it():
+    from rclpy.duration import Infinite
+    from rclpy.qos import QoSProfile
+
+    from apo_msgs_py.bag import rclpy_qos_dict
+
+    q = QoSProfile(depth=7, deadline=Infinite, lifespan=Infinite, liveliness_lease_duration=Infinite)
+    d = rclpy_qos_dict(q)
+    assert list(d) == ["history", "depth", "reliability", "durability", "deadline", "lifespan", "liveliness",
+                       "liveliness_lease_duration", "avoid_ros_namespace_conventions"]
+    assert d["depth"] == 7 and d["history"] == "keep_last" and d["reliability"] == "reliable"
+    assert d["deadline"] == d["lifespan"] == {"sec": 9223372036, "nsec": 854775807}  # RMW_DURATION_INFINITE
