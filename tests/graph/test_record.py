@@ -48,6 +48,12 @@ def test_record_info_play_give_identical_messages(tmp_path, started, rclpy_node)
     qos = {r["topic_metadata"]["name"]: r["topic_metadata"]["offered_qos_profiles"][0]
            for r in meta["topics_with_message_count"]}
     assert qos["/scene"]["durability"] == "transient_local" and qos["/logged/peg/pose"]["reliability"] == "reliable"
+    from mcap.reader import make_reader
+
+    with open(next(out.glob("*.mcap")), "rb") as f:  # an indexed reader (Foxglove's way) reads it all
+        indexed = make_reader(f)
+        assert indexed.get_summary().chunk_indexes and sum(1 for _ in indexed.iter_messages()) == 66
+        assert [m.name for m in indexed.iter_metadata()] == ["rosbag2"]
 
     original = decoded(bagio.read_bag(BUNDLED), RECORDED)
     recorded = decoded(bagio.read_bag(out))
