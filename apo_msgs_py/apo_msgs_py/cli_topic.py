@@ -44,6 +44,7 @@ def register(parser):
     p.add_argument("--no-arr", action="store_true", help="Don't print array fields of messages")
     p.add_argument("--no-str", action="store_true", help="Don't print string fields of messages")
     p.add_argument("--flow-style", action="store_true", help="Print collections in the flow style")
+    p.add_argument("--no-lost-messages", action="store_true", help="Don't report when a message is lost")
     p.add_argument("--raw", action="store_true", help="Echo the raw binary representation")
     p.add_argument("--filter", dest="filter_expr", default=None,
                    help="Python expression over m (the message): print only messages where it is true")
@@ -294,6 +295,23 @@ class Printer:
         return to_yaml(sub, self.truncate, a.no_arr, a.no_str, a.flow_style) + "---\n"
 
 
+def _lost(status):
+    print(f"A message was lost!!!\n\ttotal count change:{status.total_count_change}"
+          f"\n\ttotal count: {status.total_count}", end="---\n", flush=True)
+
+
+def _subscribe(node, cls, name, callback, qos, raw, report_lost):
+    """The echo subscription; with ``report_lost`` it reports lost messages as ros2cli does (where
+    the middleware supports the event)."""
+    from rclpy.event_handler import SubscriptionEventCallbacks, UnsupportedEventTypeError
+
+    events = SubscriptionEventCallbacks(message_lost=_lost) if report_lost else None
+    try:
+        return node.create_subscription(cls, name, callback, qos, event_callbacks=events, raw=raw)
+    except UnsupportedEventTypeError:
+        return node.create_subscription(cls, name, callback, qos, raw=raw)
+
+
 def run_echo(args):
     try:
         printer = Printer(args)
@@ -318,7 +336,7 @@ def run_echo(args):
                     sys.stdout.flush()
                     count[0] += 1
 
-            node.create_subscription(cls, name, on_msg, qos, raw=args.raw)
+            _subscribe(node, cls, name, on_msg, qos, args.raw, report_lost=not args.no_lost_messages)
             end = time.monotonic() + args.timeout if args.timeout else None
             graph.spin_for(node, None, until=lambda: bool(errors) or bool(limit and count[0] >= limit)
                            or (end is not None and time.monotonic() > end))
