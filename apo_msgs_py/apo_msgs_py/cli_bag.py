@@ -15,8 +15,9 @@ PAD = 19  # rosbag2's label column
 def register(parser):
     """Bags: info, play, record, reindex (rosbag2 folders: metadata.yaml v9 + MCAP), export, generate."""
     sub = parser.add_subparsers(dest="verb", metavar="VERB")
-    p = sub.add_parser("info", help="print what a bag holds (ros2 bag info layout)")
+    p = sub.add_parser("info", help="print what a bag holds (what ros2 bag info prints)")
     p.add_argument("bag")
+    p.add_argument("-t", "--topic-name", action="store_true", help="Only display topic names.")
     p.set_defaults(func=run_info)
     p = sub.add_parser("reindex", help="rebuild metadata.yaml and a complete MCAP file of a bag whose recorder died")
     p.add_argument("bag")
@@ -125,7 +126,12 @@ def format_info(info):
 
 def run_info(args):
     info = bagio.BagReader(args.bag).info()
-    print(format_info(info), flush=True)
+    if args.topic_name:
+        for n, t, _, _ in info_metadata(info)["topics"]:
+            if not _is_service_event(n, t):
+                print(n, flush=True)
+    else:
+        print(format_info(info), flush=True)
     meta = info["metadata"]
     if meta and int(meta.get("message_count", 0)) != info["count"] and not info["damage"]:
         print(f"apo bag info: note: {args.bag}: {bagio.METADATA} lists {meta.get('message_count')} messages, "

@@ -44,6 +44,9 @@ def test_bundled_bag_info_is_ros2_bag_info():
                        capture_output=True, text=True, env={**os.environ, "TZ": "UTC"})
     assert r.returncode == 0, r.stderr
     assert r.stdout == ROS2_BAG_INFO
+    names = subprocess.run([sys.executable, "-m", "apo_contacts.cli", "bag", "info", "-t", str(BUNDLED)],
+                           capture_output=True, text=True)
+    assert names.stdout == "/scene\n/logged/peg/pose\n/ground_truth/peg/pose\n/ground_truth/contacts\n/demo/end\n"
 
 
 def test_service_event_topics_are_listed_as_services(monkeypatch):
