@@ -15,7 +15,7 @@ from apo_msgs_py import topics
 
 
 def _abs(topic):
-    return "/" + topic.name.lstrip("/")
+    return bagio.qualified(topic.name)
 
 
 def demo_records(demo):
