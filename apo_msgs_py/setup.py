@@ -31,7 +31,8 @@ setup(
         "apo.commands": [
             "bag = apo_msgs_py.cli_bag:register",
             "topic = apo_msgs_py.cli_topic:register",
-            "node = apo_msgs_py.cli_topic:register_node",
+            "node = apo_msgs_py.cli_node:register",
+            "param = apo_msgs_py.cli_param:register",
         ],
     },
 )

@@ -456,7 +456,7 @@ RAW_META_BREAKS = [
 MCAP_BREAKS = [  # broken MCAP of a pose bag copy: apo bag info and export alike
     ("last-byte-missing", lambda b: b[:-1], "truncated"),
     ("half", lambda b: b[: len(b) // 2], "truncated"),
-    ("16-flipped-bytes", _flip_log_time, "damaged"),
+    ("16-flipped-bytes", _flip_log_time, "CRC"),  # the chunk CRC the bag writer stores
     ("not-mcap", lambda b: b"this is not an mcap file at all", "magic"),
     ("empty", lambda b: b"", "bag"),
     ("trailing-garbage", lambda b: b + b"garbage", "after the closing magic"),
