@@ -2,8 +2,9 @@
 
 ICP runs scene -> model: the scene crop is the *source* and the model (sampled from the
 prism, exact normals) the *target*, so point-to-plane needs no scene normals and the
-KD-tree built inside each call is the small model's. Thresholds derive from
-``VOXEL_M`` (Open3D pipeline convention).
+KD-tree built inside each call is the small model's. Global-registration thresholds
+derive from the voxel size (Open3D pipeline convention; the tracker's voxel comes from
+``rig.RigScale``).
 """
 
 from dataclasses import dataclass
@@ -15,10 +16,8 @@ from apo_perception.prisms import sample_surface
 
 reg = o3d.pipelines.registration
 
-VOXEL_M = 0.002  # global registration voxel
-FPFH_RADIUS_M = 5 * VOXEL_M
-NORMAL_RADIUS_M = 2.5 * VOXEL_M
-RANSAC_DIST_M = 1.5 * VOXEL_M
+VOXEL_M = 0.002  # default global registration voxel
+FPFH_RADIUS, NORMAL_RADIUS, RANSAC_DIST = 5.0, 2.5, 1.5  # multiples of the voxel
 RANSAC_ITERATIONS = 60000
 
 
@@ -38,11 +37,12 @@ class PartModel:
     points: np.ndarray
     normals: np.ndarray
     _global: tuple = None
+    spacing: float = None  # surface sample spacing [m]
 
     @classmethod
-    def build(cls, prism):
-        pts, nrm = sample_surface(prism)
-        return cls(prism, pts, nrm)
+    def build(cls, prism, spacing=None):
+        pts, nrm = sample_surface(prism) if spacing is None else sample_surface(prism, spacing)
+        return cls(prism, pts, nrm, spacing=spacing)
 
     def visible(self, T_cam_part):
         """Indices of model points whose normal faces the camera at pose ``T_cam_part``."""
@@ -51,13 +51,13 @@ class PartModel:
         n = self.normals @ R.T
         return np.nonzero(np.einsum("ij,ij->i", n, -p) > 0)[0]
 
-    def global_model(self):
-        """(downsampled cloud with normals, FPFH) for global registration, built once."""
-        if self._global is None:
-            pc = cloud(self.points, self.normals).voxel_down_sample(VOXEL_M)
-            fpfh = reg.compute_fpfh_feature(pc, o3d.geometry.KDTreeSearchParamHybrid(radius=FPFH_RADIUS_M, max_nn=100))
-            self._global = (pc, fpfh)
-        return self._global
+    def global_model(self, voxel=VOXEL_M):
+        """(downsampled cloud with normals, FPFH) for global registration, built once per voxel."""
+        if self._global is None or self._global[0] != voxel:
+            pc = cloud(self.points, self.normals).voxel_down_sample(voxel)
+            fpfh = reg.compute_fpfh_feature(pc, o3d.geometry.KDTreeSearchParamHybrid(radius=FPFH_RADIUS * voxel, max_nn=100))
+            self._global = (voxel, pc, fpfh)
+        return self._global[1:]
 
 
 @dataclass(frozen=True)
@@ -103,21 +103,22 @@ def icp(model, scene_pts, T_ref_part, max_corr, iterations, model_idx=None, scal
     return Fit(np.linalg.inv(T), float(res.fitness), float(res.inlier_rmse), len(scene_pts), residuals)
 
 
-def global_register(model, scene_pts, seed=0):
+def global_register(model, scene_pts, seed=0, voxel=VOXEL_M):
     """FPFH + RANSAC pose ``T_ref_part`` of the model in a scene crop (reference frame), or None."""
     if len(scene_pts) < 30:
         return None
     o3d.utility.random.seed(int(seed))
-    pc = cloud(scene_pts).voxel_down_sample(VOXEL_M)
+    pc = cloud(scene_pts).voxel_down_sample(voxel)
     if len(pc.points) < 30:
         return None
-    pc.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=NORMAL_RADIUS_M, max_nn=30))
-    fpfh = reg.compute_fpfh_feature(pc, o3d.geometry.KDTreeSearchParamHybrid(radius=FPFH_RADIUS_M, max_nn=100))
-    mpc, mfpfh = model.global_model()
+    pc.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=NORMAL_RADIUS * voxel, max_nn=30))
+    fpfh = reg.compute_fpfh_feature(pc, o3d.geometry.KDTreeSearchParamHybrid(radius=FPFH_RADIUS * voxel, max_nn=100))
+    mpc, mfpfh = model.global_model(voxel)
+    dist = RANSAC_DIST * voxel
     res = reg.registration_ransac_based_on_feature_matching(
-        pc, mpc, fpfh, mfpfh, True, RANSAC_DIST_M,
+        pc, mpc, fpfh, mfpfh, True, dist,
         reg.TransformationEstimationPointToPoint(False), 3,
-        [reg.CorrespondenceCheckerBasedOnEdgeLength(0.9), reg.CorrespondenceCheckerBasedOnDistance(RANSAC_DIST_M)],
+        [reg.CorrespondenceCheckerBasedOnEdgeLength(0.9), reg.CorrespondenceCheckerBasedOnDistance(dist)],
         reg.RANSACConvergenceCriteria(RANSAC_ITERATIONS, 0.999),
     )
     if res.fitness <= 0:
@@ -158,4 +159,4 @@ def fixture_model(fixed_models, seam_m=0.0005):
                 hidden |= wall & shapely.contains_xy(poly.buffer(1e-6), probe[:, 0], probe[:, 1])
         pts.append(m.points[~hidden])
         nrm.append(m.normals[~hidden])
-    return PartModel(None, np.concatenate(pts), np.concatenate(nrm))
+    return PartModel(None, np.concatenate(pts), np.concatenate(nrm), spacing=fixed_models[0].spacing)

@@ -5,6 +5,13 @@ After the 6-DoF ICP, the scene points on the prism's side walls (world frame, th
 from the fixed parts) are fitted to the exact walls (polygon edges, not samples) by a
 robust Gauss-Newton in (x, y, theta): a small tilt of the 6-DoF fit no longer leaks
 into the planar pose. Top-face points carry no planar information and are not used.
+
+Whether the walls determine the pose is judged by the fit's covariance,
+``rmse**2 * CORRELATED_POINTS * H**-1`` (``H`` the robust Gauss-Newton matrix; stereo
+points within a matching window share their error, so ``CORRELATED_POINTS`` of them count
+as one): the pose is determined when its standard deviation is at most ``MAX_POS_STD_M``
+in every direction of the plane and ``MAX_THETA_STD_RAD`` in theta. One wall seen, or a
+few points on the second, leaves a direction free (the aperture problem).
 """
 
 from typing import NamedTuple
@@ -19,6 +26,9 @@ MIN_WALL_POINTS = 60
 # their edges (fattened or rounded there): their points say nothing about where the wall is
 MIN_COS_INCIDENCE = np.cos(np.radians(80.0))
 MAX_CONDITION = 1e8  # of the Gauss-Newton matrix: above it a direction is left free (a single wall)
+CORRELATED_POINTS = 10.0
+MAX_POS_STD_M = 0.00025
+MAX_THETA_STD_RAD = np.radians(0.15)
 
 
 class PlanarFit(NamedTuple):
@@ -33,6 +43,8 @@ class PlanarFit(NamedTuple):
     used: int  # wall points within the robust kernel
     rmse: float  # their residual RMSE [m]
     determined: bool
+    pos_std: float = float("inf")  # largest standard deviation of (x, y) [m]
+    theta_std: float = float("inf")  # [rad]
 
 
 def _rot(th):
@@ -73,23 +85,26 @@ def wall_residuals(polygon, pts, pose, band=WALL_BAND_M, eye=None):
     return r, J
 
 
-def refine_planar(polygon, height, pts, pose, iterations=8, eye=None):
+def refine_planar(polygon, height, pts, pose, iterations=8, eye=None, band=WALL_BAND_M, tukey=TUKEY_M,
+                  top_clear=TOP_CLEAR_M):
     """Robust Gauss-Newton (x, y, theta) from wall points (N, 3) in the world, from ``pose``.
 
     ``eye`` (3,): the camera position [m] in the world; walls it sees near edge-on are skipped.
+    ``band``, ``tukey``, ``top_clear`` [m]: wall band, robust kernel width and top-face
+    clearance (defaults for the bundled rig; the tracker passes ``rig.RigScale``'s).
 
     Returns a ``PlanarFit``, or None if fewer than ``MIN_WALL_POINTS`` wall points.
     """
     z = pts[:, 2]
-    pts = pts[(z > 0.0005) & (z < height - TOP_CLEAR_M)]
+    pts = pts[(z > 0.0005) & (z < height - top_clear)]
     q = np.asarray(pose, float).copy()
     r = np.zeros(0)
     determined = True
     for _ in range(iterations):
-        r, J = wall_residuals(polygon, pts, q, eye=eye)
+        r, J = wall_residuals(polygon, pts, q, band=band, eye=eye)
         if len(r) < MIN_WALL_POINTS:
             return None
-        w = np.where(np.abs(r) < TUKEY_M, (1 - (r / TUKEY_M) ** 2) ** 2, 0.0)
+        w = np.where(np.abs(r) < tukey, (1 - (r / tukey) ** 2) ** 2, 0.0)
         H = J.T @ (J * w[:, None]) + np.diag([1e-9, 1e-9, 1e-12])
         if np.linalg.cond(H) > MAX_CONDITION:
             determined = False
@@ -98,5 +113,17 @@ def refine_planar(polygon, height, pts, pose, iterations=8, eye=None):
         q += step
         if np.hypot(step[0], step[1]) < 1e-7 and abs(step[2]) < 1e-6:
             break
-    inl = np.abs(r) < TUKEY_M
-    return PlanarFit(q, int(inl.sum()), float(np.sqrt(np.mean(r[inl] ** 2))) if inl.any() else float("nan"), determined)
+    r, J = wall_residuals(polygon, pts, q, band=band, eye=eye)
+    if len(r) < MIN_WALL_POINTS:
+        return None
+    inl = np.abs(r) < tukey
+    rmse = float(np.sqrt(np.mean(r[inl] ** 2))) if inl.any() else float("nan")
+    w = np.where(inl, (1 - (r / tukey) ** 2) ** 2, 0.0)
+    H = J.T @ (J * w[:, None])
+    pos_std = theta_std = float("inf")
+    if determined and np.isfinite(rmse) and np.linalg.cond(H + np.diag([1e-9, 1e-9, 1e-12])) <= MAX_CONDITION:
+        cov = rmse**2 * CORRELATED_POINTS * np.linalg.inv(H + np.diag([1e-9, 1e-9, 1e-12]))
+        pos_std = float(np.sqrt(max(np.linalg.eigvalsh(cov[:2, :2]).max(), 0.0)))
+        theta_std = float(np.sqrt(max(cov[2, 2], 0.0)))
+    determined = pos_std <= MAX_POS_STD_M and theta_std <= MAX_THETA_STD_RAD
+    return PlanarFit(q, int(inl.sum()), rmse, determined, pos_std, theta_std)

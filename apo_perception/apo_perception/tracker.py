@@ -12,6 +12,10 @@ Pipeline per frame (stage times in ``FrameResult.stage_ms``):
 4. ``global``: only when the moving part is lost: FPFH + RANSAC on the working volume,
    refined by ICP and gated like a tracked pose.
 
+Every distance threshold (cuts, ICP distances, gates, model spacing, grid cell, voxel)
+comes from ``rig.RigScale``: the rig's pixel footprint and point noise at the working
+distance, the noise re-measured on the fixture's top face at each fixture fit.
+
 A pose is trusted only if it passes every gate (points, fitness, RMSE, lying flat on the
 plane); an untrusted frame keeps no pose. A lost part is re-acquired globally; that pose is
 only a hypothesis (the frame stays untrusted), and so is the next tracked frame while ICP
@@ -30,9 +34,9 @@ from apo_perception.camera import pose_matrix, transform_points
 from apo_perception.icp import PartModel, evaluate_points, fixture_model, global_register, icp
 from apo_perception.planar import refine_planar
 from apo_perception.prisms import scene_prisms
+from apo_perception.rig import rig_scale, robust_sigma
 from apo_perception.stereo import Matcher, StereoConfig, backproject, disparity_range, drop_discontinuities
 
-GRID_CELL_M = 0.0005
 TRACK_SCALES = (2.0, 1.0)  # ICP stages from a predicted pose (local search and global use 4, 2, 1)
 _D, _A = 0.004, math.radians(5.0)
 LOCAL_STARTS = [(0, 0, -_A), (0, 0, _A), (_D, 0, 0), (-_D, 0, 0), (0, _D, 0), (0, -_D, 0), (0, 0, -2 * _A), (0, 0, 2 * _A)]
@@ -43,19 +47,14 @@ class TrackerConfig:
     """Tracker parameters (SI units)."""
 
     stereo_method: str = "sgbm"  # 3-way SGBM: far better on slanted walls than BM, and fits the budget
-    max_corr_m: float = 0.0025
     icp_iterations: int = 15
     fixed_margin_m: float = 0.002  # fixed crops: footprint dilated by this
     moving_margin_m: float = 0.010  # moving crop: predicted footprint dilated by this
-    table_clear_m: float = 0.0015  # points below this height belong to the table
-    fixed_clear_m: float = 0.0012  # fixed surface band excluded from the moving crop
     max_fixed_points: int = 1200
     max_moving_points: int = 3000
     min_points: int = 200
     min_fitness: float = 0.9
-    max_rmse_m: float = 0.0012
     max_tilt_deg: float = 4.0  # the planar refinement removes smaller tilts
-    max_height_m: float = 0.002
     max_step_m: float = 0.03  # larger jumps between trusted frames are not believed by ICP
     global_attempts: int = 3
     probation_frames: int = 1  # tracked frames after a re-acquisition that are not yet trusted
@@ -63,13 +62,10 @@ class TrackerConfig:
     camera_window: int = 16  # fixture fits averaged into the camera pose
     camera_jump_m: float = 0.001  # a fixture fit this far from the mean is not believed
     camera_jump_deg: float = 0.25
-    jump_px: float = 3.0  # disparity jumps: pixels next to them are dropped
     planar_refine: bool = True
     max_refine_shift_m: float = 0.002
     min_coverage: float = 0.2  # of the top face (a hand may hide most of it)
     max_see_through: float = 0.08  # share of model points the camera sees behind
-    see_through_m: float = 0.004
-    corner_clear_m: float = 0.003  # wall points this close to a concave corner (table, fixture top) are biased
     seed: int = 0
 
 
@@ -82,6 +78,8 @@ class Quality:
     points: int
     trusted: bool
     source: str = "icp"  # icp | global | settling | underdetermined | held | none
+    pos_std: float = float("nan")  # planar fit's largest (x, y) standard deviation [m] (``planar``)
+    theta_std: float = float("nan")  # [rad]
 
 
 @dataclass
@@ -91,6 +89,8 @@ class FrameResult:
     t: float
     moving: str = ""
     planar: np.ndarray = None  # (x, y, theta) in the world, None if untrustworthy
+    estimate: np.ndarray = None  # the pose tracked on from, trusted or not (diagnostics)
+    T_world_cam: np.ndarray = None  # the extrinsic estimate in use at this frame (4, 4)
     T_cam_part: dict = field(default_factory=dict)  # part name -> (4, 4)
     quality: dict = field(default_factory=dict)  # part name -> Quality
     stage_ms: dict = field(default_factory=dict)
@@ -123,7 +123,7 @@ def mean_transform(Ts, weights):
 class WorldGrid:
     """Rasterised footprints in the world plane for fast point-in-polygon crops."""
 
-    def __init__(self, lo, hi, cell=GRID_CELL_M):
+    def __init__(self, lo, hi, cell):
         self.lo, self.cell = np.asarray(lo, float), cell
         self.shape = (int(math.ceil((hi[1] - lo[1]) / cell)) + 1, int(math.ceil((hi[0] - lo[0]) / cell)) + 1)
 
@@ -160,25 +160,29 @@ class Tracker:
         config = config or TrackerConfig()
         self.scene, self.rig, self.config = scene, rig, config
         prisms = scene_prisms(scene)
-        self.moving = PartModel.build(prisms[0])
-        self.fixed = [PartModel.build(p) for p in prisms[1:]]
-        self.fixture = fixture_model(self.fixed)
         self.height = prisms[0].z1
         fixed_pts = np.concatenate([b.polygon for b in scene.fixed])
         reach = 2 * float(np.ptp(scene.moving.polygon, axis=0).max()) + 0.02
         lo, hi = fixed_pts.min(axis=0) - reach, fixed_pts.max(axis=0) + reach
-        self.grid = WorldGrid(lo, hi)
+        self.base_scale = self.scale = rig_scale(rig, [*(lo + hi) / 2, scene.thickness], scene.thickness)
+        self._noise = []  # measured top-face noise of the fixture fits [m]
+        sc = self.scale
+        self.moving = PartModel.build(prisms[0], sc.model_spacing)
+        self.fixed = [PartModel.build(p, sc.model_spacing) for p in prisms[1:]]
+        self.fixture = fixture_model(self.fixed)
+        self.grid = WorldGrid(lo, hi, sc.grid_cell)
         self.work_box = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (0.0, self.height)])
         own = [self.grid.mask(b.polygon, 0.0) for b in scene.fixed]
         self.fixed_masks = [
-            self.grid.mask(b.polygon, config.fixed_margin_m) & ~np.any([o for j, o in enumerate(own) if j != k] or [np.zeros_like(own[0])], axis=0)
+            self.grid.mask(b.polygon, max(config.fixed_margin_m, 4 * sc.footprint)) & ~np.any([o for j, o in enumerate(own) if j != k] or [np.zeros_like(own[0])], axis=0)
             for k, b in enumerate(scene.fixed)
         ]
         self.fixed_labels = np.zeros(self.grid.shape, np.uint8)
         for k, m in enumerate(self.fixed_masks):
             self.fixed_labels[m & (self.fixed_labels == 0)] = k + 1
-        self.fixed_band = np.any([self.grid.mask(b.polygon, config.fixed_clear_m) for b in scene.fixed], axis=0)
-        self.corner_band = np.any([self.grid.mask(b.polygon, config.corner_clear_m) for b in scene.fixed], axis=0)
+        self.fixed_band = np.any([self.grid.mask(b.polygon, sc.fixed_clear) for b in scene.fixed], axis=0)
+        self.corner_band = np.any([self.grid.mask(b.polygon, sc.corner_clear) for b in scene.fixed], axis=0)
+        self.fixed_inner = np.any([self.grid.mask(b.polygon, -max(0.002, 4 * sc.footprint)) for b in scene.fixed], axis=0)
         self._matchers = {}
         self.T_world_cam = np.asarray(rig.T_world_left, float).copy()
         self.last = None if initial_pose is None else np.asarray(initial_pose, float)
@@ -226,11 +230,11 @@ class Tracker:
         return self.last + step
 
     def _gate(self, fit, T_world_part):
-        c = self.config
+        c, sc = self.config, self.scale
         planar, z, tilt = planar_from_matrix(T_world_part)
         ok = (
-            fit.points >= c.min_points and fit.fitness >= c.min_fitness and fit.rmse <= c.max_rmse_m
-            and abs(z) <= c.max_height_m and tilt <= math.radians(c.max_tilt_deg)
+            fit.points >= c.min_points and fit.fitness >= c.min_fitness and fit.rmse <= sc.max_rmse(self.moving.spacing)
+            and abs(z) <= sc.max_height and tilt <= math.radians(c.max_tilt_deg)
         )
         if not ok:
             return False, planar
@@ -245,7 +249,7 @@ class Tracker:
         inbox = np.all((free[:, :2] >= box[0, :2]) & (free[:, :2] <= box[-1, :2]), axis=1)
         if inbox.sum() < 10:
             return 0.0
-        return evaluate_points(p, free[inbox], self.config.max_corr_m)
+        return evaluate_points(p, free[inbox], self.scale.max_corr)
 
     def see_through(self, T_world_part):
         """Share of the model's camera-facing points where the camera sees *behind* them.
@@ -254,7 +258,6 @@ class Tracker:
         is not there: the strongest test against a pose that fits a subset of the
         points (a slid or turned fit). Occluders (hand, fixture) are nearer, not farther.
         """
-        c = self.config
         if self._disp_near is None:  # nearest surface within a pixel: silhouette rounding is no evidence
             d = np.where(np.isfinite(self._disp), self._disp, -1.0).astype(np.float32)
             self._disp_near = np.where(cv2.dilate(d, np.ones((3, 3), np.uint8)) > 0, cv2.dilate(d, np.ones((3, 3), np.uint8)), np.nan)
@@ -271,7 +274,7 @@ class Tracker:
         valid = np.isfinite(d_meas)
         if valid.sum() < 20:
             return 1.0
-        slack = d_pred[valid] * c.see_through_m / z[inside][valid]
+        slack = d_pred[valid] * self.scale.see_through / z[inside][valid]
         return float(np.mean(d_meas[valid] < d_pred[valid] - slack))
 
     # ---- per frame -------------------------------------------------------------------
@@ -294,7 +297,8 @@ class Tracker:
         disp = self._matcher(boxes).compute(left, right, *self._window(boxes))
         self._disp, self._disp_near = disp, None
         t1 = time.perf_counter()
-        cam_all, _ = backproject(self.rig, drop_discontinuities(disp, c.jump_px))
+        sc = self.base_scale
+        cam_all, _ = backproject(self.rig, drop_discontinuities(disp, sc.jump_px))
         t2 = time.perf_counter()
         if not fixture_now and self._fixture_vis is not None:
             self._keep_fixed(res, lost=pred is None)
@@ -303,8 +307,9 @@ class Tracker:
         t3 = time.perf_counter()
         world = transform_points(self.T_world_cam, cam_all)
         z = world[:, 2]
-        world = world[(z > c.table_clear_m) & (z < self.height + 0.003)]
-        band = self.grid.lookup(self.fixed_band, world[:, :2]) & (world[:, 2] < self.scene.thickness + c.fixed_clear_m)
+        sc = self.scale
+        world = world[(z > sc.table_clear) & (z < self.height + sc.max_corr)]
+        band = self.grid.lookup(self.fixed_band, world[:, :2]) & (world[:, 2] < self.scene.thickness + sc.fixed_clear)
         free = world[~band]
         self._free = free
         t2 += time.perf_counter() - t3  # cropping counts as cloud time
@@ -315,7 +320,7 @@ class Tracker:
             crop = _subsample(free[inbox], c.max_moving_points, self.rng)
             T0 = pose_matrix(*pred)
             vis = self.moving.visible(np.linalg.inv(self.T_world_cam) @ T0)
-            fit = icp(self.moving, crop, T0, c.max_corr_m, c.icp_iterations, vis, TRACK_SCALES)
+            fit = icp(self.moving, crop, T0, sc.max_corr, c.icp_iterations, vis, TRACK_SCALES)
             ok, planar = self._gate(fit, fit.T)
             if not ok:
                 fit, planar, source = self._local_search(free, pred)
@@ -324,33 +329,36 @@ class Tracker:
             fit, planar, source = self._reacquire(free)
         t5 = time.perf_counter()
         name = self.moving.prism.name
-        determined = True
+        determined, std = True, (float("nan"), float("nan"))
         if fit is not None and c.planar_refine:
-            planar, determined = self._refine(free, planar)
+            planar, determined, std = self._refine(free, planar)
+        if fit is not None:
+            res.estimate = planar
         if fit is not None and source == "global":
             # a re-acquisition is a hypothesis: tracked from in the next frame, never output itself
-            res.quality[name] = Quality(fit.fitness, fit.rmse, fit.points, False, source)
+            res.quality[name] = Quality(fit.fitness, fit.rmse, fit.points, False, source, *std)
             self.prev, self.last, self.lost = None, self._unwrap(planar), False
             self._probation = c.probation_frames
         elif fit is not None and self._probation > 0:
             # the first frames tracked from a re-acquisition settle it (a box can slide along itself)
             self._probation -= 1
-            res.quality[name] = Quality(fit.fitness, fit.rmse, fit.points, False, "settling")
+            res.quality[name] = Quality(fit.fitness, fit.rmse, fit.points, False, "settling", *std)
             self.prev, self.last, self.lost = None, self._unwrap(planar), False
         elif fit is not None and not determined:
             # the walls seen leave a direction free: the pose there is the start's, not the data's;
             # tracked on from, never output
-            res.quality[name] = Quality(fit.fitness, fit.rmse, fit.points, False, "underdetermined")
+            res.quality[name] = Quality(fit.fitness, fit.rmse, fit.points, False, "underdetermined", *std)
             self.prev, self.last, self.lost = self.last, self._unwrap(planar), False
         elif fit is not None:
             planar = self._unwrap(planar)
             res.planar = planar
             res.T_cam_part[name] = np.linalg.inv(self.T_world_cam) @ fit.T
-            res.quality[name] = Quality(fit.fitness, fit.rmse, fit.points, True, source)
+            res.quality[name] = Quality(fit.fitness, fit.rmse, fit.points, True, source, *std)
             self.prev, self.last, self.lost = self.last, planar, False
         else:
             res.quality[name] = Quality(0.0, float("nan"), 0, False, "none")
             self.lost, self.prev = True, None
+        res.T_world_cam = self.T_world_cam.copy()
         res.cpu_ms = 1e3 * (time.process_time() - cpu0)
         res.stage_ms = {
             "disparity": 1e3 * (t1 - t0), "cloud": 1e3 * (t2 - t1), "icp": 1e3 * ((t3 - t2) + (t4 - t3)),
@@ -363,7 +371,7 @@ class Tracker:
         c = self.config
         world = transform_points(self.T_world_cam, cam_all)
         z = world[:, 2]
-        low = (z > c.table_clear_m) & (z < self.scene.thickness + 0.003)
+        low = (z > self.scale.table_clear) & (z < self.scene.thickness + self.scale.max_corr)
         cam_pts, world = cam_all[low], world[low]
         not_moving = None
         if pred is not None:
@@ -377,23 +385,25 @@ class Tracker:
     def _refine(self, free, planar):
         """Planar (x, y, theta) from the wall points near the fitted pose (see ``planar``), and
         whether the walls determine it (False: a direction is free, see ``PlanarFit``)."""
-        c = self.config
+        sc = self.scale
         box = self._moving_box(planar, 0.004)
         inbox = np.all((free[:, :2] >= box[0, :2]) & (free[:, :2] <= box[-1, :2]), axis=1)
         pts = free[inbox]
         z = pts[:, 2]
-        corner = (z < c.corner_clear_m) | (
-            (z < self.scene.thickness + c.corner_clear_m) & self.grid.lookup(self.corner_band, pts[:, :2])
+        corner = (z < sc.corner_clear) | (
+            (z < self.scene.thickness + sc.corner_clear) & self.grid.lookup(self.corner_band, pts[:, :2])
         )
-        out = refine_planar(self.moving.prism.polygon, self.height, _subsample(pts[~corner], 2500, self.rng), planar, eye=self.T_world_cam[:3, 3])
-        if out is None:
-            return planar, True
-        if not out.determined:
-            return planar, False
+        out = refine_planar(self.moving.prism.polygon, self.height, _subsample(pts[~corner], 2500, self.rng), planar,
+                            eye=self.T_world_cam[:3, 3], band=sc.wall_band, tukey=sc.tukey, top_clear=sc.top_clear)
+        if out is None:  # too few wall points
+            return planar, False, (float("inf"), float("inf"))
+        std = (out.pos_std, out.theta_std)
+        if not out.determined:  # a direction the walls leave free
+            return planar, False, std
         q = out.pose
-        if np.hypot(*(q[:2] - planar[:2])) > self.config.max_refine_shift_m or abs(_wrap(q[2] - planar[2])) > 0.03:
-            return planar, True
-        return q, True
+        if np.hypot(*(q[:2] - planar[:2])) > max(self.config.max_refine_shift_m, 4 * sc.sigma) or abs(_wrap(q[2] - planar[2])) > 0.03:
+            return planar, False, std  # the walls and the 6-DoF fit disagree: neither is believed
+        return q, True, std
 
     def _fixed_box(self):
         pts = np.concatenate([b.polygon for b in self.scene.fixed])
@@ -408,10 +418,14 @@ class Tracker:
         if self._fixture_vis is None:
             self._fixture_vis = self.fixture.visible(T0)
         scales = (4.0, 2.0, 1.0) if first else (1.0,)  # the fixture is static: one fine stage after the first frame
-        fit = icp(self.fixture, crop, T0, c.max_corr_m, c.icp_iterations, self._fixture_vis, scales) if len(crop) else None
-        ok = fit is not None and fit.points >= c.min_points and fit.fitness >= c.min_fitness and fit.rmse <= c.max_rmse_m
+        sc = self.scale
+        fit = icp(self.fixture, crop, T0, sc.max_corr, c.icp_iterations, self._fixture_vis, scales) if len(crop) else None
+        ok = (fit is not None and fit.points >= c.min_points and fit.fitness >= c.min_fitness
+              and fit.rmse <= sc.max_rmse(self.fixture.spacing))
         if ok:
             ok = self._update_camera(np.linalg.inv(fit.T))
+        if ok:
+            self._measure_noise(crop)
         T_cam_world = np.linalg.inv(self.T_world_cam)
         start = 0
         for m, part in zip(self.fixed, crops, strict=True):  # per-part quality from the joint fit's inliers
@@ -424,6 +438,16 @@ class Tracker:
             fitness = len(d) / n if n else 0.0
             rmse = float(np.sqrt(np.mean(d**2))) if len(d) else float("nan")
             res.quality[name] = self._fixed_quality[name] = Quality(fitness, rmse, n, ok and n > 0)
+
+    def _measure_noise(self, crop):
+        """Noise of the frame: robust spread of the fixture's top-face heights (inside the
+        footprints, away from their edges) at the current camera estimate -> ``self.scale``."""
+        world = transform_points(self.T_world_cam, crop)
+        dz = world[:, 2] - self.scene.thickness
+        top = self.grid.lookup(self.fixed_inner, world[:, :2]) & (np.abs(dz) < self.base_scale.max_corr)
+        if top.sum() >= 50:
+            self._noise = (self._noise + [robust_sigma(dz[top])])[-self.config.camera_window:]
+            self.scale = self.base_scale.with_noise(float(np.median(self._noise)))
 
     def _update_camera(self, T_world_cam):
         """Fold a fixture fit into the camera pose: the mean of the recent consistent fits.
@@ -485,14 +509,14 @@ class Tracker:
         body_axis = _principal_angle(self.moving.points[self.moving.normals[:, 2] > 0.5, :2])
         tried = []
         for k in range(c.global_attempts):
-            T = global_register(self.moving, free, seed=c.seed + k)
+            T = global_register(self.moving, free, seed=c.seed + k, voxel=self.scale.voxel)
             if T is None:
                 continue
             at = transform_points(T, np.array([[*centroid, self.height / 2]]))[0, :2]
             if any(np.hypot(*(at - p)) < 0.005 for p in tried):
                 continue
             tried.append(at)
-            near = free[(np.hypot(free[:, 0] - at[0], free[:, 1] - at[1]) < radius) & (free[:, 2] > c.corner_clear_m)]
+            near = free[(np.hypot(free[:, 0] - at[0], free[:, 1] - at[1]) < radius) & (free[:, 2] > self.scale.corner_clear)]
             starts = [T]
             if len(near) >= c.min_points:
                 m = near[:, :2].mean(axis=0)
@@ -528,7 +552,8 @@ class Tracker:
             inbox = np.all((free[:, :2] >= box[0, :2]) & (free[:, :2] <= box[-1, :2]), axis=1)
             if inbox.sum() < c.min_points:
                 return None
-            fit = icp(self.moving, _subsample(free[inbox], c.max_moving_points, self.rng), T0, c.max_corr_m, c.icp_iterations)
+            fit = icp(self.moving, _subsample(free[inbox], c.max_moving_points, self.rng), T0, self.scale.max_corr,
+                      c.icp_iterations)
             T0 = fit.T
         return fit
 

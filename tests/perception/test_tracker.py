@@ -50,8 +50,9 @@ def test_planar_refinement_recovers_pose_from_wall_points():
         pts.append(np.column_stack([xy, rng.uniform(0.002, 0.025, 400)]))
     pts = np.concatenate(pts)
     pts[:, :2] += rng.normal(0, 2e-4, (len(pts), 2))
-    q, used, rmse, determined = refine_planar(poly, 0.03, pts, true + [0.001, -0.001, 0.02])
+    q, used, rmse, determined, pos_std, theta_std = refine_planar(poly, 0.03, pts, true + [0.001, -0.001, 0.02])
     assert determined and used > 700 and rmse < 4e-4
+    assert 0 < pos_std < 1e-4 and 0 < theta_std < np.radians(0.2)  # 800 points of 0.2 mm noise
     assert np.hypot(*(q[:2] - true[:2])) < 5e-5 and abs(q[2] - true[2]) < 1e-3
     # a single wall leaves the pose undetermined along it (the aperture problem): flagged
     assert not refine_planar(poly, 0.03, pts[:400], true).determined
@@ -71,7 +72,9 @@ def test_corner_pivot_bag_meets_the_accuracy_target():
     path = Path(__file__).resolve().parents[2] / "bags" / "corner_pivot_stereo"
     results, bag = track_bag(path, _scene_of(path))
     acc = accuracy(results, bag)
-    assert acc.trusted >= 16
+    # frames whose walls leave theta within ~0.2 deg only (planar std) are left out: 0.6-0.9 deg off
+    assert acc.trusted >= 12
+    assert acc.pos_err.max() <= 0.001 and np.degrees(acc.theta_err.max()) <= 1.0  # none trusted but wrong
     assert any(r.quality[r.moving].source == "underdetermined" and not r.trusted for r in results)
     assert np.median(acc.pos_err) <= 0.0003 and np.degrees(np.median(acc.theta_err)) <= 0.2
     assert np.percentile(acc.pos_err, 95) <= 0.001 and np.degrees(np.percentile(acc.theta_err, 95)) <= 0.5
