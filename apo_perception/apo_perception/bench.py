@@ -4,6 +4,10 @@ Runs the tracker over each stereo bag (default: the bundled ``bags/*_stereo``), 
 planar pose errors (median / p95, trusted frames only), the share of frames trusted, the
 contact-state agreement (contacts detected from the tracked poses vs the true poses'
 exact contacts) and frames/s with the per-stage medians (disparity, cloud, icp, global).
+
+``--rigs tuning|heldout`` runs the rig sweep instead (``sweep``: rigs rendered on the fly,
+not bundled): per rig the frames trusted outside occlusion, error median / p95 / max,
+trusted-but-wrong frames (> 1 mm or > 1 deg), frames/s and the stage split.
 """
 
 from pathlib import Path
@@ -22,6 +26,9 @@ def register(parser):
     """Stereo tracker: planar pose error vs ground truth, frames/s and the per-stage split."""
     parser.add_argument("bags", nargs="*", help="stereo bags (default: bags/*_stereo)")
     parser.add_argument("--stereo", choices=("bm", "sgbm"), default=TrackerConfig.stereo_method)
+    parser.add_argument("--rigs", choices=("tuning", "heldout"),
+                        help="the rig sweep (rendered now): the rigs the gates were tuned on, or the held-out ones")
+    parser.add_argument("--only", nargs="*", default=(), help="with --rigs: only these rig names")
     parser.set_defaults(func=run)
 
 
@@ -81,6 +88,8 @@ def _scene_of(bag_path):
 def run(args):
     from apo_contacts.cli_bench import machine_line
 
+    if args.rigs:
+        return run_sweep(args, machine_line())
     paths = [Path(p) for p in args.bags] or sorted(p for p in BAGS.glob("*_stereo") if p.is_dir())
     print(machine_line())
     if not paths:
@@ -117,4 +126,32 @@ def run(args):
         print(f"  CPU per frame median {cpu:.1f} ms ({1000.0 / cpu:.1f} frames/s of CPU; the wall time includes other load)")
         if bag.damage:
             print(f"  damage: {bag.damage}")
+    return 0
+
+
+def run_sweep(args, machine):
+    """``--rigs``: render and track each rig of the chosen set; per-rig lines and a total."""
+    from apo_perception import sweep
+
+    cases = [c for c in sweep.SETS[args.rigs] if not args.only or c.name in args.only]
+    print(machine)
+    print(f"rig sweep {args.rigs}: {len(cases)} rigs, stereo {args.stereo}; errors over trusted frames; "
+          f"'wrong' = trusted and > {1e3 * sweep.WRONG_M:g} mm or > {np.degrees(sweep.WRONG_RAD):g} deg off")
+    config = TrackerConfig(stereo_method=args.stereo)
+    out = []
+    for case in cases:
+        res, _ = sweep.run_rendered(sweep.render_case(case), config)
+        out.append(res)
+        print("\n".join(sweep.summary_lines(res)), flush=True)
+    big = [c for c in out if c.part_px >= sweep.MIN_PART_PX]
+    clear = sum(c.clear for c in big)
+    pos = np.concatenate([c.pos_mm for c in out]) if out else np.zeros(0)
+    th = np.concatenate([c.theta_deg for c in out]) if out else np.zeros(0)
+    print(f"all rigs: trusted but wrong {sum(c.wrong for c in out)}; rigs with the part >= {sweep.MIN_PART_PX:g} px: "
+          f"trusted outside occlusion {sum(c.trusted_clear for c in big)}/{clear}")
+    if len(pos):
+        print(f"  all trusted: position mm median {np.median(pos):.3f} p95 {np.percentile(pos, 95):.3f} "
+              f"p99 {np.percentile(pos, 99):.3f} max {pos.max():.3f}; theta deg median {np.median(th):.3f} "
+              f"p95 {np.percentile(th, 95):.3f} p99 {np.percentile(th, 99):.3f} max {th.max():.3f}")
+    print(f"  slowest rig {min(c.fps for c in out):.1f} frames/s")
     return 0

@@ -70,11 +70,12 @@ def look_at(eye, target, up=(0.0, 0.0, 1.0)):
 
 
 def rig_for_scene(scene, poses=None, size=DEFAULT_SIZE, baseline=DEFAULT_BASELINE_M,
-                  elevation_deg=DEFAULT_ELEVATION_DEG, azimuth_deg=DEFAULT_AZIMUTH_DEG):
+                  elevation_deg=DEFAULT_ELEVATION_DEG, azimuth_deg=DEFAULT_AZIMUTH_DEG, distance=None, fx=None):
     """A rig aimed at the fixed parts and the moving part's swept area, from above and to the side.
 
     ``poses`` (N, 3) are the moving part's poses (for framing); the distance grows with
-    the extent of the working area (at least ``DEFAULT_DISTANCE_M``).
+    the extent of the working area (at least ``DEFAULT_DISTANCE_M``) unless ``distance`` [m]
+    is given; ``fx`` [px] defaults to ``DEFAULT_FX_FRACTION`` x the width.
     """
     pts = [b.polygon for b in scene.fixed]
     if poses is not None:
@@ -84,12 +85,13 @@ def rig_for_scene(scene, poses=None, size=DEFAULT_SIZE, baseline=DEFAULT_BASELIN
     pts = np.concatenate(pts)
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     centre = np.array([*(lo + hi) / 2, 0.0])
-    distance = max(DEFAULT_DISTANCE_M, 1.3 * float(np.ptp(pts, axis=0).max()))
+    if distance is None:
+        distance = max(DEFAULT_DISTANCE_M, 1.3 * float(np.ptp(pts, axis=0).max()))
     el, az = np.radians(elevation_deg), np.radians(azimuth_deg)
     d = np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
     T = look_at(centre + distance * d, centre)
     w, h = size
-    f = DEFAULT_FX_FRACTION * w
+    f = DEFAULT_FX_FRACTION * w if fx is None else float(fx)
     return StereoRig(w, h, f, f, (w - 1) / 2, (h - 1) / 2, baseline, T)
 
 

@@ -33,15 +33,15 @@ def perturb(T, rng, err_t, err_r):
     return T @ D
 
 
-def hand_pose(scene, pose):
-    """The hand box over the far end of the moving part (x, y, theta, z_bottom)."""
+def hand_pose(scene, pose, gap=HAND_GAP_M):
+    """The hand over the far end of the moving part (x, y, theta, z_bottom), ``gap`` above its top."""
     poly = scene.moving.polygon
     c = poly.mean(axis=0)
     grip = np.array([c[0], c[1] + 0.3 * np.ptp(poly[:, 1])])
     x, y, th = pose
     R = np.array([[math.cos(th), -math.sin(th)], [math.sin(th), math.cos(th)]])
     gx, gy = R @ grip + (x, y)
-    return gx, gy, th, moving_height(scene) + HAND_GAP_M
+    return gx, gy, th, moving_height(scene) + gap
 
 
 def record(scene, t, poses, out, rig, seed=0, hand=True, description="", progress=None):
