@@ -1,20 +1,29 @@
-"""``apo track``: a stereo bag -> the moving part's observation CSV (formats.md) + quality."""
+"""``apo track``: a stereo bag -> the moving part's observation CSV (formats.md) + quality.
+
+Exit 2 with one line ``apo track: error: BAG: tracking: PROBLEM`` when the tracker trusts
+too few frames to model (``diagnosis``); the CSV of what it did track is written first.
+"""
 
 import sys
 
-from apo_contacts.errors import InputError
-from apo_contacts.scene import load_scene
+import cv2
+import numpy as np
+
+from apo_contacts.errors import InputError, read_json
+from apo_contacts.scene import scene_from_json
 from apo_cspace.io import write_text
+from apo_perception.diagnosis import diagnose
 from apo_perception.track import track_bag
 from apo_perception.tracker import TrackerConfig
 
-HEADER = "t,x,y,theta,fitness,rmse_m,points,source"
+HEADER = "t,x,y,theta,fitness,rmse_m,points,source,pos_std_m,theta_std_rad,cam_x,cam_y,cam_z,cam_rx,cam_ry,cam_rz"
 
 
 def register(parser):
     """Track the parts of a stereo bag (disparity, ICP) and write the observation CSV."""
     parser.add_argument("--bag", required=True, help="stereo bag folder (or .mcap file)")
-    parser.add_argument("--scene", required=True, help="scene JSON file")
+    parser.add_argument("--scene", help="scene JSON file (default: the bag's scene topic; "
+                        "given both, this file's geometry wins and the bag adds initial_pose / moving_height)")
     parser.add_argument("--output", "-o", required=True, help="observation CSV to write")
     parser.add_argument("--stereo", choices=("bm", "sgbm"), default=TrackerConfig.stereo_method,
                         help="disparity method (default %(default)s)")
@@ -23,12 +32,21 @@ def register(parser):
 
 
 def csv_text(results):
-    """CSV text: header + one row per trusted frame (untrusted frames are left out)."""
+    """CSV text: header + one row per trusted frame (untrusted frames are left out).
+
+    Quality columns: the fit's fitness, RMSE, points and source, the planar fit's standard
+    deviations, and the camera (extrinsic) estimate in use at that frame, position [m] and
+    rotation vector [rad] of ``T_world_left``.
+    """
     lines = [HEADER]
     for r in results:
         if r.trusted:
             q = r.quality[r.moving]
-            lines.append(f"{r.t:.9f},{r.planar[0]:.9f},{r.planar[1]:.9f},{r.planar[2]:.9f},{q.fitness:.4f},{q.rmse:.6g},{q.points},{q.source}")
+            cam = r.T_world_cam if r.T_world_cam is not None else np.full((4, 4), np.nan)
+            rv = cv2.Rodrigues(cam[:3, :3])[0].ravel() if np.all(np.isfinite(cam)) else np.full(3, np.nan)
+            extra = ",".join(f"{v:.6g}" for v in (q.pos_std, q.theta_std, *cam[:3, 3], *rv))
+            lines.append(f"{r.t:.9f},{r.planar[0]:.9f},{r.planar[1]:.9f},{r.planar[2]:.9f},{q.fitness:.4f},{q.rmse:.6g},"
+                         f"{q.points},{q.source},{extra}")
     return "\n".join(lines) + "\n"
 
 
@@ -37,7 +55,12 @@ def run(args):
 
     warnings.simplefilter("always")
     warnings.showwarning = lambda msg, *a, **k: print(f"apo track: warning: {msg}", file=sys.stderr)
-    scene = load_scene(args.scene)
+    scene = None
+    if args.scene:
+        scene = read_json(args.scene, "scene file")
+        scene_from_json(scene, source=args.scene)  # validated here, so errors name the file
+        if not isinstance(scene, dict):
+            raise InputError(args.scene, None, "scene must be a JSON object")
     config = TrackerConfig(stereo_method=args.stereo)
 
     def show(r):
@@ -52,4 +75,7 @@ def run(args):
     print(f"wrote {args.output}: {kept} of {len(results)} frames trusted")
     if bag.damage:
         raise InputError(args.bag, None, f"{bag.damage}; the {len(results)} frames before it were tracked")
+    problem = diagnose(results)
+    if problem:
+        raise InputError(args.bag, "tracking", f"{problem}: too few trusted frames to model (wrote them to {args.output})")
     return 0

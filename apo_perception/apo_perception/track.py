@@ -1,9 +1,12 @@
 """Track a stereo bag end to end: bag frames -> ``Tracker`` -> per-frame results.
 
-The scene comes from the caller (``apo track --scene``); the bag's own ``scene`` topic
-supplies ``initial_pose`` / ``moving_height`` when the given scene lacks them. The
-initial pose is rough (a prior, never a later frame's truth); without one the first
-frame is registered globally.
+Which scene (``resolve_scene``): the caller's (``apo track --scene``) when given, else
+the bag's ``scene`` topic. Given both, the caller's geometry (``moving``, ``fixed``,
+``tolerances``) wins; each of ``thickness``, ``moving_height`` and ``initial_pose`` is
+taken from the caller's scene if it states it, else from the bag's. ``thickness`` and
+``moving_height`` stated by neither are an error (never defaulted). The initial pose is
+rough (a prior, never a later frame's truth); without one the first frame is registered
+globally.
 """
 
 import warnings
@@ -17,28 +20,48 @@ from apo_perception.stereo import rectify, rectify_maps
 from apo_perception.tracker import Tracker, TrackerConfig
 
 
-def scene_mismatch(scene, bag_scene_json):
+def scene_mismatch(scene, bag_scene_json, thickness_stated=True):
     """Name of the first geometry field where the bag's recorded scene differs, or None."""
     if not bag_scene_json:
         return None
     mine = scene.to_json()
-    for key in ("moving", "fixed", "thickness"):
+    for key in ("moving", "fixed", "thickness") if thickness_stated else ("moving", "fixed"):
         if key in bag_scene_json and bag_scene_json[key] != mine.get(key):
             return key
     return None
 
 
-def _merge_scene(scene, bag_scene_json):
-    extra = dict(scene.extra)
-    for key in ("initial_pose", "moving_height"):
-        if key not in extra and bag_scene_json and key in bag_scene_json:
-            extra[key] = bag_scene_json[key]
-    data = dict(scene.to_json(), **extra)
-    return scene_from_json(data, source="scene")
+STATED = ("thickness", "moving_height", "initial_pose")  # per key: the caller's scene, else the bag's
 
 
-def track_bag(bag_path, scene, config=None, on_frame=None):
+def resolve_scene(given, bag_scene_json, bag_path):
+    """The scene to track with (see the module docstring).
+
+    ``given``: None, the raw scene JSON (dict, as in the file) or a ``Scene`` (whose
+    ``thickness`` counts as stated).
+    """
+    bag = bag_scene_json or {}
+    if given is None:
+        if not bag:
+            raise InputError(bag_path, "scene", "no scene topic in the bag and no --scene given")
+        data, source = dict(bag), f"{bag_path}: scene"
+    else:
+        data = dict(given.to_json()) if hasattr(given, "to_json") else dict(given)
+        source = "scene"
+        for key in STATED:
+            if key not in data and key in bag:
+                data[key] = bag[key]
+    for key in ("thickness", "moving_height"):
+        if key not in data:
+            raise InputError(source, key, f"missing: the tracker needs the {key} [m] (state it in the scene "
+                                          "or the bag's scene topic)")
+    return scene_from_json(data, source=source)
+
+
+def track_bag(bag_path, scene=None, config=None, on_frame=None):
     """Track every frame of a stereo bag; returns (list of FrameResult, StereoBag).
+
+    ``scene``: None (the bag's), a raw scene JSON dict or a ``Scene`` (``resolve_scene``).
 
     ``on_frame(result)`` is called per frame. Frames before a damaged part of the file
     are tracked; ``bag.damage`` then names the problem (the caller decides the exit).
@@ -48,12 +71,15 @@ def track_bag(bag_path, scene, config=None, on_frame=None):
     tracker, maps, results = None, None, []
     for frame in bag.frames():
         if tracker is None:
-            if bag.scene_json and bag.scene_json.get("name") not in (None, scene.name):
-                raise InputError(bag_path, "scene", f"bag records scene {bag.scene_json.get('name')!r}, not {scene.name!r}")
-            bad = scene_mismatch(scene, bag.scene_json)
-            if bad:
-                warnings.warn(f"{bag_path}: the bag was recorded with a different scene {bad!r} than the one given", stacklevel=2)
-            scene = _merge_scene(scene, bag.scene_json)
+            if scene is not None:
+                given = scene if hasattr(scene, "to_json") else scene_from_json(scene, source="scene")
+                if bag.scene_json and bag.scene_json.get("name") not in (None, given.name):
+                    raise InputError(bag_path, "scene", f"bag records scene {bag.scene_json.get('name')!r}, not {given.name!r}")
+                bad = scene_mismatch(given, bag.scene_json, hasattr(scene, "to_json") or "thickness" in scene)
+                if bad:
+                    warnings.warn(f"{bag_path}: the bag was recorded with a different scene {bad!r} than the one given",
+                                  stacklevel=2)
+            scene = resolve_scene(scene, bag.scene_json, bag_path)
             init = scene.extra.get("initial_pose")
             if init is not None and (len(init) != 3 or not np.all(np.isfinite(init))):
                 raise InputError("scene", "initial_pose", "must be [x, y, theta]")
