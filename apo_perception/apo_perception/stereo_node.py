@@ -1,6 +1,10 @@
 """The tracker node's stereo mode: ROS messages in, ``apo_perception.tracker`` core, poses out.
 
 Kept apart from ``tracker_node`` (owned by the graph side) so that node stays a thin switch.
+The scene follows ``track.resolve_scene`` (parameter ``scene_file`` wins, the ``scene``
+topic supplies what it does not state). Every frame's quality message carries a
+``tracker/diagnosis`` status (``diagnosis.diagnose`` over the frames so far: ERROR when
+too few are trusted to model, OK otherwise); the node logs an error when it turns ERROR.
 """
 
 import json
@@ -39,10 +43,13 @@ class StereoMode:
         self.node, self.config, self.topics = node, TrackerConfig(stereo_method=method), topics
         self.scene = self.infos = None
         self.infos, self.T_world_left, self.tracker, self.pending, self.waiting = {}, None, None, {}, []
+        self.scene_file, self.file_json, self.topic_json, self.seen, self.failing = scene_file, None, None, [], None
         if scene_file:
-            from apo_contacts.scene import load_scene
+            from apo_contacts.errors import read_json
+            from apo_contacts.scene import scene_from_json
 
-            self.scene = load_scene(scene_file)
+            self.file_json = read_json(scene_file, "scene file")
+            self.scene = scene_from_json(self.file_json, source=scene_file)
         self.subs = [
             subscribe(node, topics.SCENE, self.on_scene),
             subscribe(node, topics.STEREO_LEFT_INFO, lambda m: self.infos.setdefault("left", m), qos=sensor),
@@ -58,13 +65,16 @@ class StereoMode:
                                f"{image_reliability})")
 
     def on_scene(self, msg):
-        if self.scene is None:
+        if self.topic_json is None:
             from apo_contacts.errors import InputError
             from apo_contacts.scene import scene_from_json
 
             try:
-                self.scene = scene_from_json(json.loads(msg.data), source="scene topic")
+                self.topic_json = json.loads(msg.data)
+                if self.scene is None:
+                    self.scene = scene_from_json(self.topic_json, source="scene topic")
             except (ValueError, InputError) as e:
+                self.topic_json = None
                 self.node.get_logger().error(f"scene topic: {e}")
             self._pose_publisher()
 
@@ -115,8 +125,16 @@ class StereoMode:
         def fields(m):
             return {"width": m.width, "height": m.height, "p": list(m.p)}
 
+        from apo_contacts.errors import InputError
+        from apo_perception.track import resolve_scene
+
+        try:
+            scene = resolve_scene(self.file_json, self.topic_json, self.scene_file or "scene topic")
+        except InputError as e:
+            self.node.get_logger().error(f"cannot track: {e}", throttle_duration_sec=5.0)
+            return False
         rig = rig_from_camera_info(fields(self.infos["left"]), fields(self.infos["right"]), self.T_world_left)
-        self.tracker = Tracker(self.scene, rig, self.config, initial_pose=self.scene.extra.get("initial_pose"))
+        self.tracker = Tracker(scene, rig, self.config, initial_pose=scene.extra.get("initial_pose"))
         self._pose_publisher()
         return True
 
@@ -129,11 +147,25 @@ class StereoMode:
             msg = pose_stamped_to_msg(res.t, res.planar)
             msg.header.stamp = stamp
             self.pose_pub.publish(msg)
+        from types import SimpleNamespace
+
+        from apo_perception.diagnosis import diagnose
+
         arr = DiagnosticArray()
         arr.header.stamp = stamp
         arr.header.frame_id = "world"
+        self.seen.append(SimpleNamespace(t=res.t, trusted=res.trusted))
+        problem = diagnose(self.seen)
+        if problem and not self.failing:
+            self.node.get_logger().error(f"tracking failed: {problem}: too few trusted frames to model")
+        self.failing = problem
+        arr.status.append(DiagnosticStatus(level=DiagnosticStatus.ERROR if problem else DiagnosticStatus.OK,
+                                           name="tracker/diagnosis", message=problem or "enough trusted frames",
+                                           values=[KeyValue(key="frames", value=str(len(self.seen))),
+                                                   KeyValue(key="trusted", value=str(sum(r.trusted for r in self.seen)))]))
         for name, q in res.quality.items():
-            values = {"fitness": q.fitness, "rmse_m": q.rmse, "points": q.points, "trusted": q.trusted, "source": q.source}
+            values = {"fitness": q.fitness, "rmse_m": q.rmse, "points": q.points, "trusted": q.trusted, "source": q.source,
+                      "pos_std_m": q.pos_std, "theta_std_rad": q.theta_std}
             arr.status.append(DiagnosticStatus(level=DiagnosticStatus.OK if q.trusted else DiagnosticStatus.WARN,
                                                name=f"tracker/{name}", message="trusted" if q.trusted else "untrusted",
                                                values=[KeyValue(key=k, value=str(v)) for k, v in values.items()]))

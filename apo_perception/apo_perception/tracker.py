@@ -6,7 +6,9 @@ Pipeline per frame (stage times in ``FrameResult.stage_ms``):
 2. ``cloud``: back-project, move into the world by the current camera estimate and crop
    per part (rasterised footprints in the world plane);
 3. ``icp``: the fixed parts first, registered jointly as one rigid fixture (their frames are
-   the world, so the fit is ``T_world_cam`` and defines the assembly plane), then the moving
+   the world, so the fit is ``T_world_cam`` and defines the assembly plane) on all fixture
+   points seen so far (this frame's and the earlier updates': the camera is static, so the
+   estimate converges as evidence accumulates; no fit is judged against an earlier one), then the moving
    part, each initialised from its previous pose; the moving part's planar pose is then
    refined from its wall points (``planar``);
 4. ``global``: only when the moving part is lost: FPFH + RANSAC on the working volume,
@@ -59,9 +61,8 @@ class TrackerConfig:
     global_attempts: int = 3
     probation_frames: int = 1  # tracked frames after a re-acquisition that are not yet trusted
     fixture_every: int = 4  # frames between fixture (camera pose) updates; the fixture is static
-    camera_window: int = 16  # fixture fits averaged into the camera pose
-    camera_jump_m: float = 0.001  # a fixture fit this far from the mean is not believed
-    camera_jump_deg: float = 0.25
+    camera_window: int = 16  # fixture crops kept as camera evidence (all of a short sequence)
+    camera_points: int = 3000  # earlier fixture points joined to each fixture fit
     planar_refine: bool = True
     max_refine_shift_m: float = 0.002
     min_coverage: float = 0.2  # of the top face (a hand may hide most of it)
@@ -107,17 +108,6 @@ def planar_from_matrix(T):
     theta = math.atan2(R[1, 0], R[0, 0])
     tilt = math.acos(max(-1.0, min(1.0, R[2, 2])))
     return np.array([T[0, 3], T[1, 3], theta]), float(T[2, 3]), tilt
-
-
-def mean_transform(Ts, weights):
-    """Weighted mean of nearby rigid transforms (SVD re-orthonormalised)."""
-    w = np.asarray(weights, float) / np.sum(weights)
-    R = sum(wi * T[:3, :3] for wi, T in zip(w, Ts, strict=True))
-    u, _, vt = np.linalg.svd(R)
-    out = np.eye(4)
-    out[:3, :3] = u @ np.diag([1, 1, np.linalg.det(u @ vt)]) @ vt
-    out[:3, 3] = sum(wi * T[:3, 3] for wi, T in zip(w, Ts, strict=True))
-    return out
 
 
 class WorldGrid:
@@ -190,7 +180,7 @@ class Tracker:
         self.lost = initial_pose is None
         self.rng = np.random.default_rng(config.seed)
         self._fixture_vis = None
-        self._frame, self._fixed_quality, self._cam_fits, self._probation = -1, {}, [], 0
+        self._frame, self._fixed_quality, self._cam_evidence, self._probation = -1, {}, [], 0
         self._top_idx = np.nonzero(self.moving.normals[:, 2] > 0.5)[0]
 
     # ---- helpers -------------------------------------------------------------------
@@ -302,8 +292,16 @@ class Tracker:
         t2 = time.perf_counter()
         if not fixture_now and self._fixture_vis is not None:
             self._keep_fixed(res, lost=pred is None)
-        for _ in range(0 if not fixture_now and self._fixture_vis is not None else 2 if self._fixture_vis is None else 1):
-            self._track_fixed(self._fixed_crops(cam_all, pred), res, first=self._fixture_vis is None)
+        if fixture_now or self._fixture_vis is None:
+            first = self._fixture_vis is None
+            for k in range(4 if first else 1):  # the first fit re-crops at its own result until it settles
+                before = self.T_world_cam[:3, 3].copy()
+                crops = self._fixed_crops(cam_all, pred)
+                ok = self._track_fixed(crops, res, coarse=first and k == 0)
+                if not ok or np.linalg.norm(self.T_world_cam[:3, 3] - before) < self.scale.footprint / 4:
+                    break
+            if ok:
+                self._cam_evidence = (self._cam_evidence + [np.concatenate(crops)])[-c.camera_window:]
         t3 = time.perf_counter()
         world = transform_points(self.T_world_cam, cam_all)
         z = world[:, 2]
@@ -410,21 +408,31 @@ class Tracker:
         lo, hi = pts.min(axis=0), pts.max(axis=0)
         return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (0.0, self.scene.thickness)])
 
-    def _track_fixed(self, crops, res, first=False):
-        """Register the fixed parts jointly (one rigid fixture) -> ``T_world_cam``; per-part quality."""
+    def _track_fixed(self, crops, res, coarse=False):
+        """Register the fixed parts jointly (one rigid fixture) on ``crops`` and the earlier
+        evidence -> ``T_world_cam``; per-part quality; returns whether the fit passed."""
         c = self.config
         crop = np.concatenate(crops)
         T0 = np.linalg.inv(self.T_world_cam)  # fixture frame = world
         if self._fixture_vis is None:
             self._fixture_vis = self.fixture.visible(T0)
-        scales = (4.0, 2.0, 1.0) if first else (1.0,)  # the fixture is static: one fine stage after the first frame
+        scales = (4.0, 2.0, 1.0) if coarse else (1.0,)  # the fixture is static: one fine stage after the first fit
         sc = self.scale
-        fit = icp(self.fixture, crop, T0, sc.max_corr, c.icp_iterations, self._fixture_vis, scales) if len(crop) else None
-        ok = (fit is not None and fit.points >= c.min_points and fit.fitness >= c.min_fitness
+        # all fixture evidence so far (the camera and the fixture are static): this frame's
+        # crop first (its residuals give the per-part quality), then earlier ones, re-selected
+        # at the current estimate (a crop taken at a poorer one may hold points off the fixture)
+        older = np.zeros((0, 3))
+        if self._cam_evidence:
+            old = np.concatenate(self._cam_evidence)
+            w = transform_points(self.T_world_cam, old)
+            keep = (self.grid.lookup(self.fixed_labels, w[:, :2]) > 0) & (w[:, 2] > sc.table_clear)
+            older = _subsample(old[keep], c.camera_points, self.rng)
+        evidence = np.concatenate([crop, older])
+        fit = icp(self.fixture, evidence, T0, sc.max_corr, c.icp_iterations, self._fixture_vis, scales) if len(crop) else None
+        ok = (fit is not None and len(crop) >= c.min_points and fit.fitness >= c.min_fitness
               and fit.rmse <= sc.max_rmse(self.fixture.spacing))
         if ok:
-            ok = self._update_camera(np.linalg.inv(fit.T))
-        if ok:
+            self.T_world_cam = np.linalg.inv(fit.T)
             self._measure_noise(crop)
         T_cam_world = np.linalg.inv(self.T_world_cam)
         start = 0
@@ -438,6 +446,7 @@ class Tracker:
             fitness = len(d) / n if n else 0.0
             rmse = float(np.sqrt(np.mean(d**2))) if len(d) else float("nan")
             res.quality[name] = self._fixed_quality[name] = Quality(fitness, rmse, n, ok and n > 0)
+        return ok
 
     def _measure_noise(self, crop):
         """Noise of the frame: robust spread of the fixture's top-face heights (inside the
@@ -448,23 +457,6 @@ class Tracker:
         if top.sum() >= 50:
             self._noise = (self._noise + [robust_sigma(dz[top])])[-self.config.camera_window:]
             self.scale = self.base_scale.with_noise(float(np.median(self._noise)))
-
-    def _update_camera(self, T_world_cam):
-        """Fold a fixture fit into the camera pose: the mean of the recent consistent fits.
-
-        The fixture and camera are static, so fits that jump from the running mean (the
-        moving part hiding or touching a fixture wall near it) are not believed.
-        """
-        c = self.config
-        if self._cam_fits:
-            mean = mean_transform(self._cam_fits, np.ones(len(self._cam_fits)))
-            D = np.linalg.inv(mean) @ T_world_cam
-            angle = math.acos(max(-1.0, min(1.0, (np.trace(D[:3, :3]) - 1) / 2)))
-            if np.linalg.norm(D[:3, 3]) > c.camera_jump_m or angle > math.radians(c.camera_jump_deg):
-                return False
-        self._cam_fits = (self._cam_fits + [T_world_cam])[-c.camera_window:]
-        self.T_world_cam = mean_transform(self._cam_fits, np.ones(len(self._cam_fits)))
-        return True
 
     def _keep_fixed(self, res, lost):
         """Fixed parts at the last camera estimate: "held" between updates, untrusted while the

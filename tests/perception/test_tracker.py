@@ -84,3 +84,27 @@ def _eye(pose, R, deg):
     """A camera 0.3 m from the refinement test's part, ``deg`` from its first wall's normal."""
     a = pose[2] + np.radians(deg)
     return np.array([*(pose[:2] + np.array([0.0, 0.03]) @ R.T + 0.3 * np.array([np.cos(a), np.sin(a)])), 0.015])
+
+
+def test_camera_refinement_converges_from_a_poor_prior():
+    """From an extrinsic prior 5 mm / 1 deg off, the fixture evidence so far brings the camera
+    estimate (reported per frame) to where it maps the working area within 0.5 mm (a sideways
+    shift traded for a small turn barely moves the scene, so the pose itself is not the test)."""
+    import math
+
+    from apo_perception import sweep
+
+    case = sweep.RigCase("prior-5mm", "peg-in-hole", 0.30, 0.05, 640, 42, 50, 2.0, frames=6, hand_frames=0,
+                         prior_error=(0.005, math.radians(1.0)), seed=5)
+    rendered = sweep.render_case(case)
+    summary, results = sweep.run_rendered(rendered)
+    corners = np.concatenate([np.column_stack([b.polygon, np.full(len(b.polygon), rendered.scene.thickness)])
+                              for b in rendered.scene.fixed])
+
+    def off(T):  # where the estimate puts the fixture's top corners, seen by the true camera [mm]
+        cam = (corners - rendered.rig.T_world_left[:3, 3]) @ rendered.rig.T_world_left[:3, :3]
+        return 1e3 * np.abs(cam @ T[:3, :3].T + T[:3, 3] - corners).max()
+
+    first, per_frame = off(rendered.prior.T_world_left), [off(r.T_world_cam) for r in results]
+    assert first > 4.0 and per_frame[-1] < 0.5, (first, per_frame)
+    assert len(per_frame) == summary.frames
