@@ -59,6 +59,7 @@ class TrackerConfig:
     max_tilt_deg: float = 4.0  # the planar refinement removes smaller tilts
     max_step_m: float = 0.03  # larger jumps between trusted frames are not believed by ICP
     global_attempts: int = 3
+    max_search_gap: int = 8  # after failed global searches, at most this many frames until the next
     probation_frames: int = 1  # tracked frames after a re-acquisition that are not yet trusted
     fixture_every: int = 4  # frames between fixture (camera pose) updates; the fixture is static
     camera_window: int = 16  # fixture crops kept as camera evidence (all of a short sequence)
@@ -181,7 +182,9 @@ class Tracker:
         self.rng = np.random.default_rng(config.seed)
         self._fixture_vis = None
         self._frame, self._fixed_quality, self._cam_evidence, self._probation = -1, {}, [], 0
+        self._search_gap, self._search_wait = 1, 0  # frames between failed global searches (doubling)
         self._top_idx = np.nonzero(self.moving.normals[:, 2] > 0.5)[0]
+        self._centroid, self._symmetries = _symmetries(scene.moving.polygon)
 
     # ---- helpers -------------------------------------------------------------------
 
@@ -323,8 +326,12 @@ class Tracker:
             if not ok:
                 fit, planar, source = self._local_search(free, pred)
         t4 = time.perf_counter()
-        if fit is None:
+        if fit is None and self._search_wait > 0:  # a recent global search failed: wait before the next
+            self._search_wait -= 1
+        elif fit is None:
             fit, planar, source = self._reacquire(free)
+            self._search_gap = 1 if fit is not None else min(2 * self._search_gap, c.max_search_gap)
+            self._search_wait = 0 if fit is not None else self._search_gap
         t5 = time.perf_counter()
         name = self.moving.prism.name
         determined, std = True, (float("nan"), float("nan"))
@@ -530,7 +537,22 @@ class Tracker:
                     best = (score, fit, planar)
         if best is None:
             return None, None, "none"
-        return best[1], best[2], "global"
+        return best[1], self._nearest_equivalent(best[2]), "global"
+
+    def _nearest_equivalent(self, planar):
+        """Of the poses that place the part identically (its rotational symmetries about the
+        centroid, e.g. a half turn for a rectangle), the one nearest the last estimate: a
+        re-acquired symmetric part keeps its labelling (which end is which)."""
+        if self.last is None:
+            return planar
+        best, cost = planar, abs(_wrap(planar[2] - self.last[2]))
+        R = _rot(planar[2])
+        for phi in self._symmetries:
+            q = np.array([*(planar[:2] + R @ (self._centroid - _rot(phi) @ self._centroid)), planar[2] + phi])
+            d = abs(_wrap(q[2] - self.last[2]))
+            if d < cost:
+                best, cost = q, d
+        return best
 
     def _local_fit(self, free, T0):
         """ICP from a 4x4 world pose on the crop around it (twice: the crop follows the fit)."""
@@ -554,6 +576,19 @@ class Tracker:
             planar = planar.copy()
             planar[2] = self.last[2] + _wrap(planar[2] - self.last[2])
         return planar
+
+
+def _symmetries(polygon, tol=1e-6):
+    """(centroid (2,), rotation angles in (0, 2 pi) about it that map the polygon onto itself)."""
+    poly = np.asarray(polygon, float)
+    c = np.asarray(shapely.Polygon(poly).centroid.coords[0])
+    out = []
+    for phi in (math.pi / 2, math.pi, 3 * math.pi / 2, *(2 * math.pi * k / len(poly) for k in range(1, len(poly)))):
+        moved = (poly - c) @ _rot(phi).T + c
+        d = np.linalg.norm(moved[:, None, :] - poly[None, :, :], axis=2).min(axis=1)
+        if d.max() < tol and not any(abs(_wrap(phi - p)) < 1e-9 for p in out):
+            out.append(phi)
+    return c, out
 
 
 def _principal_angle(xy):
