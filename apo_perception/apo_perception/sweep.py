@@ -129,9 +129,9 @@ class CaseResult:
     wrong: int  # trusted but > WRONG_M or > WRONG_RAD off
     pos_mm: np.ndarray
     theta_deg: np.ndarray
-    fps: float  # wall clock (includes other load on the machine)
-    cpu_fps: float  # from the process CPU time per frame
-    stage_ms: dict
+    fps: float  # frames over the wall time of all (includes other load on the machine)
+    cpu_fps: float  # frames over the process CPU time of all
+    stage_ms: dict  # mean per frame
     camera_mm: float  # final extrinsic position error
     camera_deg: float
     failure: str = None  # the tracker's own diagnosis (``diagnose``)
@@ -157,14 +157,14 @@ def run_rendered(r, config=None):
             wrong += e > WRONG_M or a > WRONG_RAD
     trusted = np.array([res.trusted for res in results])
     keys = sorted({k for res in results for k in res.stage_ms})
-    stages = {k: float(np.median([res.stage_ms.get(k, 0.0) for res in results])) for k in keys}
+    stages = {k: float(np.mean([res.stage_ms.get(k, 0.0) for res in results])) for k in keys}
     D = np.linalg.inv(r.rig.T_world_left) @ tracker.T_world_cam
     cam_deg = math.degrees(math.acos(max(-1.0, min(1.0, (np.trace(D[:3, :3]) - 1) / 2))))
     from apo_perception.diagnosis import diagnose
 
     out = CaseResult(r.case.name, part_px(r.case, r.scene), len(results), int((~r.occluded).sum()),
                      int((trusted & ~r.occluded).sum()), int(trusted.sum()), int(wrong), np.array(pos), np.array(th),
-                     1.0 / float(np.median(wall)), 1e3 / float(np.median([res.cpu_ms for res in results])), stages, 1e3 * float(np.linalg.norm(D[:3, 3])), cam_deg,
+                     len(wall) / float(np.sum(wall)), 1e3 * len(results) / float(np.sum([res.cpu_ms for res in results])), stages, 1e3 * float(np.linalg.norm(D[:3, 3])), cam_deg,
                      diagnose(results))
     return out, results
 
@@ -179,7 +179,7 @@ def summary_lines(c):
                      f"max {c.pos_mm.max():.3f}; theta deg median {np.median(c.theta_deg):.3f} "
                      f"p95 {np.percentile(c.theta_deg, 95):.3f} max {c.theta_deg.max():.3f}")
     split = "  ".join(f"{k} {v:.1f}" for k, v in c.stage_ms.items())
-    lines.append(f"  {c.fps:.1f} frames/s ({c.cpu_fps:.1f} of CPU); stage ms: {split}; "
+    lines.append(f"  {c.fps:.1f} frames/s ({c.cpu_fps:.1f} of CPU); mean stage ms: {split}; "
                  f"final camera {c.camera_mm:.2f} mm / {c.camera_deg:.2f} deg off")
     if c.failure:
         lines.append(f"  tracker diagnosis: {c.failure}")

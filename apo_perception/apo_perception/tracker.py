@@ -183,6 +183,7 @@ class Tracker:
         self._fixture_vis = None
         self._frame, self._fixed_quality, self._cam_evidence, self._probation = -1, {}, [], 0
         self._search_gap, self._search_wait = 1, 0  # frames between failed global searches (doubling)
+        self._gated = True  # the last frame was trusted or tracked without a search (or tracking starts)
         self._top_idx = np.nonzero(self.moving.normals[:, 2] > 0.5)[0]
         self._centroid, self._symmetries = _symmetries(scene.moving.polygon)
 
@@ -280,6 +281,15 @@ class Tracker:
         cpu0 = time.process_time()
         t0 = time.perf_counter()
         self._frame += 1
+        if pred is None and self._search_wait > 0 and self._fixture_vis is not None:
+            # lost, and the last global search is recent: nothing to match in this frame
+            self._search_wait -= 1
+            self._keep_fixed(res, lost=True)
+            res.quality[res.moving] = Quality(0.0, float("nan"), 0, False, "none")
+            res.T_world_cam = self.T_world_cam.copy()
+            res.stage_ms = {"disparity": 0.0, "cloud": 0.0, "icp": 0.0, "global": 0.0}
+            res.cpu_ms = 1e3 * (time.process_time() - cpu0)
+            return res
         fixture_now = pred is not None and (self._fixture_vis is None or self._frame % c.fixture_every == 0)
         if pred is None:
             boxes = [self.work_box]
@@ -314,7 +324,7 @@ class Tracker:
         free = world[~band]
         self._free = free
         t2 += time.perf_counter() - t3  # cropping counts as cloud time
-        fit, source = None, "icp"
+        fit, source, first_ok = None, "icp", False
         if pred is not None:
             box = self._moving_box(pred, c.moving_margin_m)
             inbox = np.all((free[:, :2] >= box[0, :2]) & (free[:, :2] <= box[-1, :2]), axis=1)
@@ -323,15 +333,18 @@ class Tracker:
             vis = self.moving.visible(np.linalg.inv(self.T_world_cam) @ T0)
             fit = icp(self.moving, crop, T0, sc.max_corr, c.icp_iterations, vis, TRACK_SCALES)
             ok, planar = self._gate(fit, fit.T)
-            if not ok:
+            if not ok and self._gated:  # the part moved fast, or the start was rough: search around
                 fit, planar, source = self._local_search(free, pred)
+            elif not ok:  # the last frame needed a search too: a global search (backed off) instead
+                fit, planar, source = None, None, "none"
+            first_ok = ok
         t4 = time.perf_counter()
         if fit is None and self._search_wait > 0:  # a recent global search failed: wait before the next
             self._search_wait -= 1
         elif fit is None:
             fit, planar, source = self._reacquire(free)
-            self._search_gap = 1 if fit is not None else min(2 * self._search_gap, c.max_search_gap)
-            self._search_wait = 0 if fit is not None else self._search_gap
+            self._search_wait = self._search_gap  # the next global search waits (until a frame is trusted)
+            self._search_gap = min(2 * self._search_gap, c.max_search_gap)  # back to 1 once a frame is trusted
         t5 = time.perf_counter()
         name = self.moving.prism.name
         determined, std = True, (float("nan"), float("nan"))
@@ -363,6 +376,9 @@ class Tracker:
         else:
             res.quality[name] = Quality(0.0, float("nan"), 0, False, "none")
             self.lost, self.prev = True, None
+        self._gated = res.trusted or (pred is not None and first_ok)
+        if res.trusted:
+            self._search_gap, self._search_wait = 1, 0
         res.T_world_cam = self.T_world_cam.copy()
         res.cpu_ms = 1e3 * (time.process_time() - cpu0)
         res.stage_ms = {
