@@ -22,6 +22,7 @@ from apo_contacts.contacts import Contact, format_contact_set
 from apo_contacts.detect import detect_pairs
 from apo_contacts.features import FeatureTable
 from apo_cspace.boundary import drop_transit_runs, refine_boundaries
+from apo_cspace.estimator import HMMParams, NoiseModel, alternatives, estimate
 from apo_cspace.features import FeatureCache
 from apo_cspace.features.base import unwrap_to
 from apo_cspace.intersect import transition_point
@@ -56,12 +57,16 @@ class ModelParams:
     # passed through on the way (a vertex sliding over a corner) or a glitch, not a segment
     # of their own: a path segment needs two observations to be fitted.
     transit_frames: int = 200
+    # "select": per-frame costs and the corrective passes; "hmm": estimator.py (evidence over time)
+    estimator: str = "select"
+    hmm: HMMParams = None
 
     @staticmethod
-    def for_scene(scene, sigma=None):
+    def for_scene(scene, sigma=None, estimator="select"):
         """Defaults from the scene's tolerances (set by users at 2-3 sigma of their tracker's noise)."""
         s = sigma if sigma is not None else scene.tolerances.ve / 2.5
-        return ModelParams(selection=SelectionParams(sigma=s))
+        return ModelParams(selection=SelectionParams(sigma=s), estimator=estimator,
+                           hmm=HMMParams(noise=NoiseModel(sigma=s)))
 
 
 @dataclass
@@ -76,6 +81,7 @@ class Segment:
     end: np.ndarray = None
     transition_info: dict = field(default_factory=dict)
     infeasible: dict = None  # set when the segment's path could not be kept out of the parts
+    confidence: float = None  # p(the contact set holds over the whole run), estimator "hmm"
 
     def to_json(self):
         out = {
@@ -91,6 +97,8 @@ class Segment:
         }
         if self.infeasible:
             out["infeasible"] = dict(self.infeasible)
+        if self.confidence is not None:
+            out["confidence"] = round(float(self.confidence), 6)
         return out
 
 
@@ -106,6 +114,8 @@ class Model:
     segments: list
     path: np.ndarray  # (M, 4) t, x, y, theta
     timing: dict
+    p_state: np.ndarray = None  # (N,) p(segment's contact set is the true one at the frame)
+    alternatives: list = None  # per frame [(contact set, p)], most likely first
 
     def to_json(self):
         obs = []
@@ -113,6 +123,10 @@ class Model:
             entry = {"t": float(self.t[i]), "segment": int(self.labels[i]), "corrected": [float(v) for v in self.corrected[i]]}
             if self.outlier[i]:
                 entry["outlier"] = True
+            if self.p_state is not None:
+                entry["p_state"] = round(float(self.p_state[i]), 6)
+                entry["alternatives"] = [{"contacts": [c.to_json() for c in sorted(cs)], "p": round(float(p), 6)}
+                                         for cs, p in self.alternatives[i]]
             obs.append(entry)
         return {
             "scene": self.scene_name,
@@ -169,6 +183,48 @@ def build_model(scene, t, poses, params=None, progress=None, candidates=None):
     table, features = scene_features(scene)
     n = len(t)
 
+    p_state = alts = None
+    if params.estimator == "hmm":
+        pairs = detect_pairs(table, poses, scene.tolerances)
+        timing["detect_s"] = time.perf_counter() - clock
+        report("contacts", n, n)
+        decision = estimate(table, features, t, poses, pairs, params.hmm, report)
+        segments, outlier, p_state, alts = _decided_segments(table, features, decision, t, poses)
+        timing["select_s"] = time.perf_counter() - clock - sum(timing.values())
+        report("selection", n, n)
+    else:
+        segments, outlier = _selected_segments(table, features, t, poses, params, candidates, scene, timing, clock, report)
+    timing["segment_s"] = time.perf_counter() - clock - sum(timing.values())
+    noise = _place_transitions(table, features, segments, t, poses, outlier)
+    timing["intersect_s"] = time.perf_counter() - clock - sum(timing.values())
+    corrected, path = _fit_segments(table, features, segments, t, poses, outlier, noise)
+    timing["fit_s"] = time.perf_counter() - clock - sum(timing.values())
+    report("path", n, n)
+    labels = np.empty(n, dtype=int)
+    for k, s in enumerate(segments):
+        labels[s.first : s.last + 1] = k
+    d = poses - corrected
+    distance = np.sqrt(d[:, 0] ** 2 + d[:, 1] ** 2 + (table.m_radius * d[:, 2]) ** 2)
+    timing["total_s"] = time.perf_counter() - clock
+    return Model(scene.name, t, poses, corrected, labels, outlier, distance, segments, path, timing, p_state, alts)
+
+
+def _decided_segments(table, features, decision, t, poses):
+    """Segments of the estimator's Viterbi runs, with the probabilities of formats.md."""
+    segments = []
+    for (sid, a, b), conf in zip(decision.runs, decision.confidence, strict=True):
+        seg = Segment(*named_state(table, features, decision.states[sid], poses[a]), a, b, float(t[a]), float(t[b]))
+        seg.confidence = conf
+        segments.append(seg)
+    idx = np.arange(len(t))
+    p_state = decision.posterior[idx, decision.labels]
+    alts = [alternatives(decision.posterior, i, decision.labels[i], decision.states) for i in idx]
+    return segments, decision.outlier, p_state, alts
+
+
+def _selected_segments(table, features, t, poses, params, candidates, scene, timing, clock, report):
+    """Segments of the per-frame selection and its corrective passes (estimator "select")."""
+    n = len(t)
     if candidates is None:
         pairs = detect_pairs(table, poses, scene.tolerances)
         timing["detect_s"] = time.perf_counter() - clock
@@ -195,19 +251,7 @@ def build_model(scene, t, poses, params=None, progress=None, candidates=None):
         Segment(*named_state(table, features, cands.states[sid], poses[a]), a, b, float(t[a]), float(t[b]))
         for sid, a, b in seg.runs
     ]
-    timing["segment_s"] = time.perf_counter() - clock - sum(timing.values())
-    noise = _place_transitions(table, features, segments, t, poses, seg.outlier)
-    timing["intersect_s"] = time.perf_counter() - clock - sum(timing.values())
-    corrected, path = _fit_segments(table, features, segments, t, poses, seg.outlier, noise)
-    timing["fit_s"] = time.perf_counter() - clock - sum(timing.values())
-    report("path", n, n)
-    labels = np.empty(n, dtype=int)
-    for k, s in enumerate(segments):
-        labels[s.first : s.last + 1] = k
-    d = poses - corrected
-    distance = np.sqrt(d[:, 0] ** 2 + d[:, 1] ** 2 + (table.m_radius * d[:, 2]) ** 2)
-    timing["total_s"] = time.perf_counter() - clock
-    return Model(scene.name, t, poses, corrected, labels, seg.outlier, distance, segments, path, timing)
+    return segments, seg.outlier
 
 
 def _place_transitions(table, features, segments, t, poses, outlier):
