@@ -18,6 +18,9 @@ def register(parser):
     parser.add_argument("--observations", required=True, help="observation CSV (t,x,y,theta)")
     parser.add_argument("--output", required=True, help="model JSON to write")
     parser.add_argument("--sigma", type=float, default=None, help="observation noise in metres (default: scene ve tolerance / 2.5)")
+    parser.add_argument("--estimator", choices=("select", "hmm"), default="select",
+                        help="contact states: per-frame selection and its corrective passes (select), or decided by "
+                             "evidence over time with probabilities (hmm, estimator.py)")
     parser.add_argument("--plot", metavar="DIR", default=None, help="also write the Figure 13/14 style PNGs into DIR")
     parser.add_argument("--quiet", action="store_true", help="no summary")
     parser.set_defaults(func=run_model)
@@ -30,7 +33,7 @@ def run_model(args):
     t, poses = read_observations(args.observations)
     if args.sigma is not None and not (np.isfinite(args.sigma) and args.sigma > 0):
         raise InputError("--sigma", None, "must be a positive number of metres")
-    params = ModelParams.for_scene(scene, args.sigma)
+    params = ModelParams.for_scene(scene, args.sigma, estimator=args.estimator)
     show = (lambda s, d, n: print(f"apo model: {s} {d}/{n}", file=sys.stderr)) if len(t) >= PROGRESS_MIN_FRAMES else None
     model = build_model(scene, t, poses, params, progress=show)
     data = model.to_json()

@@ -55,8 +55,6 @@ from apo_cspace.features.batch import project_many
 from apo_cspace.select import FREE, candidate_sets, state_order
 from apo_cspace.states import adjacency, with_implied
 
-LOG_EPS = -1e300
-
 
 @dataclass(frozen=True)
 class NoiseModel:
@@ -265,8 +263,8 @@ def _smooth_cost(z, owner, fi, t, excluded, dims, w, sig2):
     for parts in (sums[-1], sums[1], [a + b for a, b in zip(sums[-1], sums[1], strict=True)]):
         terms.append(_predictive(z, *parts, dims, sig2))
     terms = np.array(terms)  # (3, m) costs (inf where a side has no frame)
-    best = terms.min(axis=0)
     finite = np.isfinite(terms)
+    best = np.where(finite.any(axis=0), np.where(finite, terms, np.inf).min(axis=0), 0.0)
     avail = finite.sum(axis=0)
     mix = np.where(finite, np.exp(-0.5 * (terms - best[None])), 0.0).sum(axis=0)
     cost = best - 2.0 * np.log(np.maximum(mix, 1e-300)) + 2.0 * np.log(np.maximum(avail, 1))

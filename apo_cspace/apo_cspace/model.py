@@ -175,7 +175,12 @@ def build_model(scene, t, poses, params=None, progress=None, candidates=None):
     them) skips contact detection and scoring, which are most of the cost.
     """
     t = np.asarray(t, dtype=float)
-    poses = np.asarray(poses, dtype=float).reshape(-1, 3)
+    given = np.asarray(poses, dtype=float).reshape(-1, 3)
+    # one theta branch along the log (formats.md: angles are not wrapped; a log that wraps them
+    # would make every later stage follow 2 pi jumps): the model is continuous from the first
+    # observation's branch
+    poses = given.copy()
+    poses[:, 2] = np.unwrap(poses[:, 2])
     params = params or ModelParams.for_scene(scene)
     report = progress or (lambda stage, done, total: None)
     timing = {}
@@ -206,7 +211,7 @@ def build_model(scene, t, poses, params=None, progress=None, candidates=None):
     d = poses - corrected
     distance = np.sqrt(d[:, 0] ** 2 + d[:, 1] ** 2 + (table.m_radius * d[:, 2]) ** 2)
     timing["total_s"] = time.perf_counter() - clock
-    return Model(scene.name, t, poses, corrected, labels, outlier, distance, segments, path, timing, p_state, alts)
+    return Model(scene.name, t, given, corrected, labels, outlier, distance, segments, path, timing, p_state, alts)
 
 
 def _decided_segments(table, features, decision, t, poses):

@@ -12,7 +12,11 @@ takes a shorter path). If it never comes, ``end_grace_s`` after the latest obser
 ``demo/end`` at all, after ``quiet_period_s`` without an observation.
 
 Segments so far are apo_cspace.incremental.IncrementalModeler's provisional runs; its finish() is
-build_model on the same observations, so the final model equals ``apo model`` offline.
+build_model on the same observations, so the final model equals ``apo model`` offline. With
+parameter ``estimator:=hmm`` (apo_cspace.estimator) ``model/segments`` also carries the
+probabilities: while the demonstration runs, the latest observation's ``p_state`` and
+``alternatives`` in its head status and each provisional segment's ``confidence``; at the end
+each segment's ``confidence`` (and ``model/json`` every observation's ``p_state``).
 """
 
 import time
@@ -45,6 +49,11 @@ def make_node():
                                        "after demo/end, finish when its last observation is this late [s]")
             self.quiet_period_s = declare(self, "quiet_period_s", 2.0,
                                           "finish when no observation came for this long [s]; 0: never")
+            self.estimator = declare(self, "estimator", "select",
+                                     "contact states: select (per-frame selection) or hmm (evidence over time, "
+                                     "with probabilities on model/segments)")
+            if self.estimator not in ("select", "hmm"):
+                raise InputError("parameters", "estimator", f"must be select or hmm, not {self.estimator!r}")
             if self.sigma_m < 0 or self.end_grace_s < 0 or self.quiet_period_s < 0:
                 raise InputError("parameters", None, "sigma_m, end_grace_s and quiet_period_s must be >= 0")
             self.scene = None
@@ -72,7 +81,7 @@ def make_node():
 
         def set_scene(self, scene):
             self.scene = scene
-            self.params = core.ModelParams.for_scene(scene, self.sigma_m or None)
+            self.params = core.ModelParams.for_scene(scene, self.sigma_m or None, estimator=self.estimator)
             self.get_logger().info(f"scene {scene.name!r}; modeling observations from `contacts`")
             for msg in self.pending:
                 self.on_contacts(msg)
@@ -113,7 +122,14 @@ def make_node():
                 self.t.pop(), self.poses.pop(), self.sets.pop()
                 return
             segs = [self.segment_dict(state, a, b) for state, a, b in update.runs]
-            self.pub_segments.publish(cv.segments_to_msg(stamp, segs, self.scene.name, False, len(self.t)))
+            frame = None
+            if update.p_state is not None:  # estimator hmm: the latest frame's probabilities
+                for seg, conf in zip(segs, update.confidence, strict=True):
+                    seg["confidence"] = conf
+                frame = {"p_state": update.p_state,
+                         "alternatives": [{"contacts": [c.to_json() for c in sorted(cs)], "p": p}
+                                          for cs, p in update.alternatives]}
+            self.pub_segments.publish(cv.segments_to_msg(stamp, segs, self.scene.name, False, len(self.t), frame))
 
         def segment_dict(self, state, first, last):
             """A provisional segment: its contact set, observations and feature class."""

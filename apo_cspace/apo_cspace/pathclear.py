@@ -29,6 +29,10 @@ VERTEX_CONTACT_EPS = 1e-7  # m: contacts that hold exactly at a c-space vertex
 CLEAR_STEP = 5e-5  # m
 CLEAR_TOL = 5e-7  # m
 CLEAR_SPLITS = 10
+# Bounds that do not depend on the data being kind (an outlier-driven fit deep in a part):
+CLEAR_BUDGET = 4  # samples a segment's path may gain by splitting, per sample it had (+ 64)
+PUSH_DEPTH_MAX = 1e-3  # m: the push band grows with the depth up to this
+PUSH_PAIRS = 8  # contacts tried per pushed sample (the first detected within the band)
 
 
 def unwrap_like(q, ref):
@@ -91,11 +95,17 @@ def clear_path(table, features, state, on_curve, times, q, depth=None, tol=CLEAR
     interval_depth of q when already known. Returns the samples and the depth of every
     interval between them.
     """
+    budget = CLEAR_BUDGET * len(q) + 64
     for _ in range(CLEAR_SPLITS):
         depth = interval_depth(table, q) if depth is None else depth
         bad = np.flatnonzero(depth > tol)
         if not len(bad):
             return times, q, depth
+        bad = bad[np.argsort(-depth[bad], kind="stable")[:budget]]  # the deepest first
+        bad.sort()
+        budget -= len(bad)
+        if not len(bad):
+            break
         ends = np.unique(np.concatenate([bad, bad + 1]))
         held = dict(zip(ends, true_contacts(table, q[ends], eps=VERTEX_CONTACT_EPS), strict=True))
         new_t = 0.5 * (times[bad] + times[bad + 1])
@@ -165,7 +175,7 @@ def push_out_many(table, features, states, arrays, tol=PENETRATION_TOL):
         if len(bad):
             q, pen = q.copy(), pen.copy()
         for i in bad:
-            band = PUSH_BAND + 2.0 * float(pen[i])
+            band = PUSH_BAND + 2.0 * min(float(pen[i]), PUSH_DEPTH_MAX)
             best = _push_one(table, features, state, q[i : i + 1], q[i : i + 1], band, tol, PUSH_CONTACTS)
             if best is not None:
                 _, q[i], pen[i] = best
@@ -179,9 +189,7 @@ def _push_one(table, features, state, q, origin, band, tol, gains):
     ``state`` plus up to ``gains`` contacts detected at q (1, 3) that does not penetrate; or None."""
     loose = Tolerances(ve=band, vv=band, ee_angle=1e-3, ee_offset=band)
     best, deeper = None, []
-    for c in detect_pairs(table, q, loose)[0]:
-        if c in state:
-            continue
+    for c in [c for c in detect_pairs(table, q, loose)[0] if c not in state][:PUSH_PAIRS]:
         try:
             grown = reduce_contacts(state | {c}, table)
             feat = features.get(grown)

@@ -52,9 +52,13 @@ def fit_pinned(t, u, t0, t1, start=None, end=None, rest="auto", noise=None):
     u = u.reshape(len(t), -1) if u.size else u.reshape(0, np.size(start if start is not None else end))
     n, d = u.shape
     span = max(t1 - t0, 1e-12)
-    max_terms = int(min(MAX_TERMS, max(0, (n - 1) // 3)))
     pins = [None if start is None else np.asarray(start, dtype=float).reshape(d),
             None if end is None else np.asarray(end, dtype=float).reshape(d)]
+    # about three observations per term; with both ends pinned the ends cost none, so a
+    # segment of 2-3 frames between two transitions may still bend (a corner pivot of 3 frames
+    # between two flush runs turns away from the flush angle and back)
+    pinned_both = pins[0] is not None and pins[1] is not None
+    max_terms = int(min(MAX_TERMS, max(0, (n + 1) // 3 if pinned_both else (n - 1) // 3)))
     modes = _rest_modes(rest, pins)
     width = max_terms + max(sum(m) for m in modes)  # a zero-slope condition gives back a term
     coef = np.zeros((2 + width, d))

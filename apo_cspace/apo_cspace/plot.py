@@ -50,8 +50,10 @@ def plot_cspace(model, observed, path_png):
     ax.set_title("path in c-space (dots: observations)")
     ax.legend(fontsize=7, loc="upper left")
     t_obs = np.array([o["t"] for o in model["observations"]])
+    p_state = [o.get("p_state") for o in model["observations"]]
+    rows = 4 if all(p is not None for p in p_state) else 3
     for j, (name, scale) in enumerate([("x (mm)", 1e3), ("y (mm)", 1e3), ("theta (deg)", None)]):
-        axj = fig.add_subplot(3, 2, 2 * (j + 1))
+        axj = fig.add_subplot(rows, 2, 2 * (j + 1))
         for k, seg in enumerate(model["segments"]):
             c = COLORS[k % len(COLORS)]
             sel = (path[:, 0] >= seg["t_start"]) & (path[:, 0] <= seg["t_end"])
@@ -62,9 +64,25 @@ def plot_cspace(model, observed, path_png):
             axj.scatter(t_obs[m], np.degrees(ov) if scale is None else ov * scale, color=c, s=6, alpha=0.5)
         axj.set_ylabel(name, fontsize=8)
         axj.tick_params(labelsize=7)
-    axj.set_xlabel("t (s)")
+    if rows == 4:
+        _plot_p_state(fig.add_subplot(rows, 2, 8), model, t_obs, seg_of_obs, np.array(p_state, dtype=float))
+    fig.axes[-1].set_xlabel("t (s)")
     fig.tight_layout()
     _save(fig, path_png)
+
+
+def _plot_p_state(ax, model, t_obs, seg_of_obs, p_state):
+    """The strip under Figure 13: each observation's probability that its segment's contact set
+    is the true one (bars coloured by segment), and each segment's confidence (a black line)."""
+    width = np.median(np.diff(t_obs)) if len(t_obs) > 1 else 1.0
+    colors = [COLORS[k % len(COLORS)] for k in seg_of_obs]
+    ax.bar(t_obs, p_state, width=width, color=colors, align="center", linewidth=0)
+    for seg in model["segments"]:
+        if seg.get("confidence") is not None:
+            ax.hlines(seg["confidence"], seg["t_start"], seg["t_end"], color="k", lw=1.2)
+    ax.set_ylim(0.0, 1.02)
+    ax.set_ylabel("p(state)", fontsize=8)
+    ax.tick_params(labelsize=7)
 
 
 def plot_scene(scene, model, path_png, samples=24, zoom=None):

@@ -221,20 +221,24 @@ def contact_set_from_msg(msg):
 
 # --- segments ----------------------------------------------------------------------------
 
-SEGMENT_KEYS = ("feature", "dimension", "observations", "start", "end")
+SEGMENT_KEYS = ("feature", "dimension", "observations", "start", "end", "confidence")
+FRAME_KEYS = ("p_state", "alternatives")
 
 
-def segments_to_msg(stamp, segments, scene="", final=False, n_observations=0):
+def segments_to_msg(stamp, segments, scene="", final=False, n_observations=0, frame=None):
     """DiagnosticArray (``apo.segments/1``) of segments as in the model JSON (formats.md).
 
-    status[0] "model": scene, final, observations; then one status "segment/<k>" per segment with
-    feature, dimension, observations [first, last], start, end (absent while still open) and the
-    contact triples; its message is the readable contact set.
+    status[0] "model": scene, final, observations, and (``frame``, optional) the latest
+    observation's ``p_state`` and ``alternatives``; then one status "segment/<k>" per segment with
+    feature, dimension, observations [first, last], start, end (absent while still open),
+    confidence (when the model gives it) and the contact triples; its message is the readable
+    contact set.
     """
     from apo_contacts.contacts import Contact, format_contact_set
 
     head = _status("model", f"{len(segments)} segments ({'final' if final else 'so far'})", SEGMENTS_V,
-                   [("scene", scene), ("final", bool(final)), ("observations", int(n_observations))])
+                   [("scene", scene), ("final", bool(final)), ("observations", int(n_observations))]
+                   + [(k, _plain(v)) for k, v in (frame or {}).items() if k in FRAME_KEYS])
     out = [head]
     for k, seg in enumerate(segments):
         contacts = frozenset(c if isinstance(c, Contact) else Contact.from_json(c) for c in seg["contacts"])
@@ -275,7 +279,7 @@ def segments_from_msg(msg):
         segs.append(seg)
     return {"t": stamp_from_msg(msg.header.stamp), "scene": head.get("scene", ""),
             "final": bool(head.get("final", False)), "observations": int(head.get("observations", 0)),
-            "segments": segs}
+            "segments": segs, "frame": {k: head[k] for k in FRAME_KEYS if k in head}}
 
 
 # --- execution status ----------------------------------------------------------------------

@@ -81,3 +81,8 @@ def rotate_out(frames=64, angle=0.0314, out=3):
     flush = about_corner(0.0)
     tilt = np.array([about_corner(angle)] * out)
     return np.concatenate([np.repeat(flush[None], before, axis=0), tilt, np.repeat(flush[None], after, axis=0)])
+
+
+def slide_on_wall(frames=24, clearance=0.00015):
+    """Class 5: down the hole flush on the right wall, ``clearance`` from it on the other side."""
+    return through([(clearance, -0.02, 0.0), (clearance, -0.045, 0.0)], [frames - 1])
