@@ -52,6 +52,13 @@ class Demo:
     sigma_theta: float = 0.0
     seed: object = None
     at_transition: np.ndarray = None  # (N,) bool: frame exactly at a leg boundary (holds both legs' contacts)
+    # simulated demonstrations (synth.physical) also fill these:
+    source: str = "scripted"  # or "simulated"
+    transition_distance: np.ndarray = None  # (N,) m: true pose to the nearest configuration where the state changes
+    commanded: np.ndarray = None  # (N, 3) the hand's commanded poses
+    fine: tuple = None  # (t, poses, contact sets) of the simulation's fine grid
+    clearance: float = None  # m per side, of the drawn scene
+    corrupted: bool = False  # outlier jumps, dropped runs and uneven sampling added
 
 
 def min_jerk(tau):

@@ -124,9 +124,11 @@ def truth_json(demo):
             "end": s.end.tolist(),
         }
 
-    return {
+    dist = demo.transition_distance
+    out = {
         "scene": demo.scene.name,
         "motion": demo.motion.name,
+        "source": demo.source,
         "seed": demo.seed if isinstance(demo.seed, (int, type(None))) else str(demo.seed),
         "sigma_xy": demo.sigma_xy,
         "sigma_theta": demo.sigma_theta,
@@ -144,6 +146,10 @@ def truth_json(demo):
         "segments": [seg(s) for s in demo.true_segments],
         "legs": [seg(s) for s in demo.legs],
     }
+    if dist is not None:  # simulated: distance of each true pose to the nearest state change (m)
+        for frame, d in zip(out["frames"], dist, strict=True):
+            frame["transition_distance"] = float(d) if np.isfinite(d) else None
+    return out
 
 
 def save_observations_csv(demo, path):

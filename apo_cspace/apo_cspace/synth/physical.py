@@ -1,0 +1,154 @@
+"""Physically simulated demonstrations: a hand trajectory through quasi-static compliant contact.
+
+``simulate(scene, hand, frames, ...) -> Demo`` runs a commanded ``HandPath`` through
+``contactsim`` on a fine time grid (the frame times included), reads the true contact sets
+off the exact geometry at 1e-7 m (``true_contacts``, reduced per formats.md), records per
+frame the distance (metric dx^2 + dy^2 + (rho dtheta)^2) from its true pose to the nearest
+configuration of the fine path where the true contact set changes, and observes the frames
+with Gaussian noise; ``corrupt`` adds 2 % outlier jumps, dropped runs and uneven sampling.
+
+``simulated_demo(scene_name, seed, frames, sigma_mm)`` is one demonstration of the bench's
+sets: the motion and clearance come from (scene, seed) alone, the noise and the scene's
+tolerances (2-3 sigma) from (scene, seed, frames, sigma). ``simulated_demos(split, ...)``
+yields many (seeds: ``apo_cspace.synth.seeds``).
+"""
+
+import math
+
+import numpy as np
+
+from apo_contacts.contacts import format_contact_set
+from apo_contacts.detect import true_contacts
+from apo_contacts.features import FeatureTable
+from apo_contacts.scene import Tolerances
+from apo_cspace.synth.contactsim import ContactSim
+from apo_cspace.synth.demo import Demo, Segment
+from apo_cspace.synth.scenarios import SCENES
+from apo_cspace.synth.seeds import split_seeds
+
+SIGMA_LEVELS = {0.2: 0.1, 0.5: 0.3, 1.0: 0.6}  # position sigma (mm) -> theta sigma (deg)
+FINE_STEP = 1e-4  # m: the commanded pose moves at most this much between fine instants
+OUTLIER_FRACTION = 0.02
+EXACT = 1e-7  # m: contact threshold of the ground truth
+
+
+def _frame_times(total, frames, rng, corrupt):
+    """``frames`` times on [0, total]; corrupted: jittered spacing and 1-3 dropped runs."""
+    drops = []
+    if corrupt:
+        drops = [int(rng.integers(2, max(3, frames // 25) + 1)) for _ in range(int(rng.integers(1, 4)))]
+    n = frames + sum(drops)
+    t = np.linspace(0.0, total, n)
+    if corrupt:
+        dt = total / (n - 1)
+        t[1:-1] += rng.uniform(-0.3, 0.3, n - 2) * dt
+    keep = np.ones(n, dtype=bool)
+    for size in drops:
+        for _ in range(20):  # a run away from the ends and from other dropped runs
+            a = int(rng.integers(2, n - size - 2))
+            if keep[a - 1 : a + size + 1].all():
+                keep[a : a + size] = False
+                break
+    t = t[keep]
+    return t[:frames] if len(t) > frames else t
+
+
+def _segments(t, poses, contacts):
+    segs, first = [], 0
+    for i in range(1, len(t) + 1):
+        if i == len(t) or contacts[i] != contacts[first]:
+            cs = contacts[first]
+            segs.append(Segment(len(segs), format_contact_set(cs), cs, first, i - 1, float(t[first]), float(t[i - 1]),
+                                poses[first].copy(), poses[i - 1].copy()))
+            first = i
+    return segs
+
+
+def transition_distance(poses, fine_poses, fine_contacts, rho):
+    """Distance (N,) of poses to the nearest fine-path configuration where the contact set
+    changes (both sides of each change); inf when it never changes."""
+    change = [k for k in range(1, len(fine_contacts)) if fine_contacts[k] != fine_contacts[k - 1]]
+    if not change:
+        return np.full(len(poses), np.inf)
+    idx = np.unique(np.concatenate([np.array(change) - 1, np.array(change)]))
+    w = np.array([1.0, 1.0, rho])
+    d = (poses[:, None, :] - fine_poses[None, idx, :]) * w
+    return np.sqrt(np.min(np.sum(d * d, axis=2), axis=1))
+
+
+def simulate(scene, hand, frames, rng, sigma_xy, sigma_theta, corrupt=False, seed=None):
+    """A Demo of ``hand`` in ``scene`` with ``frames`` observations (see module docstring).
+
+    Fills the Demo's simulated fields: ``commanded``, ``transition_distance``, ``fine``,
+    ``corrupted``, ``source`` = "simulated".
+    """
+    rng = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
+    sim = ContactSim(scene)
+    table = FeatureTable(scene)
+    total = hand.duration
+    t = _frame_times(total, frames, rng, corrupt)
+    grid = np.unique(np.concatenate([hand.fine_times(FINE_STEP, sim.rho), t]))
+    commanded = hand.sample(grid)
+    poses = sim.follow(commanded)
+    fine_contacts = true_contacts(table, poses, EXACT)
+    at = np.searchsorted(grid, t)
+    true_poses = poses[at]
+    contacts = [fine_contacts[k] for k in at]
+    noise = np.column_stack([rng.normal(0, sigma_xy, (len(t), 2)), rng.normal(0, sigma_theta, len(t))])
+    outlier = np.zeros(len(t), dtype=bool)
+    if corrupt:
+        n_out = max(1, int(round(OUTLIER_FRACTION * len(t))))
+        outlier[rng.choice(len(t), n_out, replace=False)] = True
+        k = int(outlier.sum())
+        ang = rng.uniform(0, 2 * np.pi, k)
+        mag = rng.uniform(8, 20, k) * sigma_xy
+        noise[outlier, 0] = mag * np.cos(ang)
+        noise[outlier, 1] = mag * np.sin(ang)
+        noise[outlier, 2] = rng.choice([-1.0, 1.0], k) * rng.uniform(8, 20, k) * sigma_theta
+    return Demo(
+        scene, hand, t, true_poses, contacts, _segments(t, true_poses, contacts), true_poses + noise, outlier,
+        [], sigma_xy, sigma_theta, seed, np.zeros(len(t), dtype=bool),
+        source="simulated",
+        transition_distance=transition_distance(true_poses, poses, fine_contacts, sim.rho),
+        commanded=commanded[at],
+        fine=(grid, poses, fine_contacts),
+        corrupted=bool(corrupt),
+    )
+
+
+def with_tolerances(scene, k, sigma_xy, sigma_theta):
+    """The scene with its contact tolerances at k sigma of the noise."""
+    from dataclasses import replace
+
+    tol = Tolerances(ve=k * sigma_xy, vv=k * sigma_xy, ee_angle=1.0 - math.cos(k * sigma_theta), ee_offset=k * sigma_xy)
+    return replace(scene, tolerances=tol)
+
+
+def simulated_demo(scene_name, seed, frames=64, sigma_mm=0.5, corrupt=None):
+    """One demonstration of the simulated sets. ``corrupt`` defaults to odd seeds."""
+    if scene_name not in SCENES:
+        raise KeyError(f"no simulated scene {scene_name!r} (have: {', '.join(SCENES)})")
+    if sigma_mm not in SIGMA_LEVELS:
+        raise KeyError(f"sigma {sigma_mm} mm is not a level ({', '.join(map(str, SIGMA_LEVELS))})")
+    index = list(SCENES).index(scene_name)
+    motion_rng = np.random.default_rng([int(seed), index, 1])
+    clearance = float(motion_rng.uniform(2e-4, 1e-3))
+    scene, hand = SCENES[scene_name](motion_rng, clearance)
+    hand.frames = frames
+    noise_rng = np.random.default_rng([int(seed), index, 2, int(frames), int(round(sigma_mm * 10))])
+    sigma_xy, sigma_theta = sigma_mm * 1e-3, math.radians(SIGMA_LEVELS[sigma_mm])
+    scene = with_tolerances(scene, float(noise_rng.uniform(2.0, 3.0)), sigma_xy, sigma_theta)
+    if corrupt is None:
+        corrupt = int(seed) % 2 == 1
+    demo = simulate(scene, hand, frames, noise_rng, sigma_xy, sigma_theta, corrupt, seed=int(seed))
+    demo.clearance = clearance
+    return demo
+
+
+def simulated_demos(split="tuning", scenes=None, frames=(64, 400), sigmas=(0.2, 0.5, 1.0), n=10):
+    """Yield the first ``n`` seeds of a split for every scene x frames x sigma (that order)."""
+    for name in scenes or SCENES:
+        for f in frames:
+            for s in sigmas:
+                for seed in split_seeds(split, n):
+                    yield simulated_demo(name, seed, f, s)
