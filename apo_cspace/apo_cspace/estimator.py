@@ -4,42 +4,48 @@ Read in four steps, each a function on arrays (after hmmlearn's score_samples / 
 
 1. ``states``: what can be true at each frame. Free space at every frame; every contact
    set formed by the pairs detected within the scene's tolerances (select.candidate_sets)
-   at the frames within ``reach`` of a detection.
+   at the frames within ``reach`` of a detection; the several names of one c-space vertex
+   are one state.
 2. ``evidence``: log-likelihood (N, S) of each frame under each state, from a stated noise
    model and a motion model. Under state s the true pose lies on s's c-space feature and
    moves smoothly along it; the observation is the true pose plus isotropic Gaussian noise
    of ``sigma`` (config metric, theta scaled by the part's radius). So a frame pays
 
-       d^2 / sigma^2                       its distance to the feature (pinned coordinates)
-     + |p - p_hat|^2 / (sigma^2 (1 + v))   how far its projection p is from where a locally
-                                           smooth motion on the feature, fitted to the
-                                           neighbouring frames' projections, puts it
-     + k log(1 + v)                        the k = dimension free coordinates are known only
-                                           to the smooth fit's variance sigma^2 (1 + v)
+       d^2 / sigma^2                         its distance to the feature (pinned coordinates),
+                                             penetration and validity violation likewise
+     + |p - p_hat|^2 / (sigma^2 (1 + v + m)) how far its projection p is from where a locally
+                                             smooth motion on the feature, fitted to the
+                                             neighbouring frames' projections, puts it
+     + k log(1 + v) + k occam                the k = dimension free coordinates are known only
+                                             to the fit's variance sigma^2 (1 + v), and each
+                                             has the Occam factor of its two line parameters
 
    (the log-likelihood is -1/2 of that plus a constant). Free space is the feature of
    dimension 3: it pays how well a smooth free motion explains the frames, a contact pays
    for its distance, and a pose near a surface is in contact only when the frames around it
    lie on it better than a free motion through them does. The smooth fit is a local line
-   in time over ``half_width`` frames on the left, on the right or on both sides (the
-   motion is smooth at least on one side of a contact event: a mixture of the three), and
-   it leaves out the frame itself and frames flagged as outliers. Projections that
-   penetrate a part or leave the feature's validity range pay their depth the same way.
-   An outlier (a frame no state explains within ``outlier_sigmas``) has probability
-   ``outlier_rate`` under every state.
+   in time over ``MotionModel.width`` frames on the left, on the right or on both sides
+   (the motion is smooth at least on one side of a contact event: a mixture of the three);
+   it leaves out the frame itself and frames flagged as outliers. ``m`` (motion_misfit) is
+   how much worse than the noise the observations' own fit is around the frame (a fast or
+   curving leg at this frame rate): it widens every state's prediction alike. An outlier
+   (a frame no state explains within ``outlier_sigmas``) has probability ``outlier_rate``
+   under every state.
 3. ``transitions``: what can follow what, at what prior cost. A state is left with
-   probability ``events / N`` per frame (about ``events`` contact events in a
-   demonstration), to any state one contact event away (states.state_steps) with equal
-   probability, to one two events away (neither set contains the other, their features
-   meet) at that probability squared; a change between states whose features do not meet
-   must pass through their common contacts' state when that is a candidate (forbidden
-   otherwise it costs two events).
-4. ``decide``: posteriors by forward-backward, the most likely path by Viterbi, both in
-   log space; per-frame ``p_state`` and ``alternatives``, and per run the probability that
-   its state holds over the whole run (``confidence``).
+   probability ``events / N`` per frame, split evenly over the states one contact event
+   away (states.state_steps); a state two events away (neither set contains the other,
+   their features meet) costs that probability squared; a change between states whose
+   features do not meet must pass through their common contacts' state when that is a
+   state (forbidden directly), else it costs two events.
+4. ``decide``: posteriors by forward-backward (scaled, Rabiner), the path by the posterior
+   Viterbi rule (the allowed sequence of most probable states frame by frame, which
+   maximises the expected number of frames right); a run of at most the fit window on a
+   c-space vertex between two states that meet there is a passage, given to its neighbours.
+   Per frame ``p_state`` and ``alternatives``; per run the probability that its state holds
+   over the whole run (``confidence``).
 
 Every step is linear in the number of frames (times the states per frame and the fit
-window); memory is (N, S).
+window); memory is (N, S). Calibration and accuracy: estimator_eval (tuning seeds).
 """
 
 from dataclasses import dataclass
@@ -79,6 +85,13 @@ class MotionModel:
     # window of 2 w + 1 frames: 2 * 2 log(prior_range) / (2 w + 1) per frame and free
     # coordinate, in sigma^2 units (a free hand rarely follows a surface within the noise).
     prior_range: float = 10.0
+    # m: how much of the local line's misfit on a fast or kinked motion (motion_misfit) counts
+    # in the Occam factor: a free coordinate is never vaguer than a uniform over this room,
+    # variance room^2 / 3. 0: the misfit widens the fit term only (it is the line's error, shared
+    # by every state's free coordinates); on the simulated tuning seeds 0 is best (400 frames,
+    # 0.5 mm: 0.92 of clear frames right against 0.72 with the scene's ve tolerance), the scripted
+    # 64-frame demonstrations want the tolerance (100 % against 94 %)
+    room: float = 0.0
 
     def width(self, n):
         return self.half_width or int(np.clip(round(0.6 * np.sqrt(n)), 4, 15))
@@ -204,7 +217,10 @@ def evidence(proj, t, n_states, params, outlier=None):
     n = len(t)
     noise, motion = params.noise, params.motion
     excluded = np.zeros(n, dtype=bool) if outlier is None else outlier
-    smooth = _smooth_cost(proj.z, proj.owner, proj.frame, t, excluded, proj.dims, motion.width(n), noise.sigma**2)
+    w, sig2 = motion.width(n), noise.sigma**2
+    misfit = motion_misfit(proj, t, excluded, w, sig2)
+    cap = (motion.room / noise.sigma) ** 2 / 3.0
+    smooth = _smooth_cost(proj.z, proj.owner, proj.frame, t, excluded, proj.dims, w, sig2, misfit[proj.frame], cap=cap)
     cost = proj.pinned + smooth + motion.occam(n) * proj.dims
     own = np.where(proj.usable, -0.5 * cost / noise.temperature, -np.inf)
     floor = -0.5 * (noise.outlier_sigmas**2 + 3.0) / noise.temperature + np.log(noise.outlier_rate)
@@ -216,11 +232,35 @@ def evidence(proj, t, n_states, params, outlier=None):
     return ll, raw
 
 
+def motion_misfit(proj, t, excluded, w, sig2):
+    """(N,) extra variance (in sigma^2) of the local line's prediction where the motion is not
+    locally a line at this frame rate (a fast, curving leg; the kink of a contact event):
+    the running median over the fit window of how much the observations' own two-sided
+    prediction misses beyond the noise model, r^2 / (3 sigma^2) - (1 + v), at least 0.
+    Every state's smooth fit at the frame gets it, so no state is charged for the motion."""
+    n = len(t)
+    sel = np.flatnonzero(proj.owner == 0)  # free space: the observations themselves, every frame
+    r2, v = _smooth_cost(proj.z[sel], proj.owner[sel], proj.frame[sel], t, excluded, proj.dims[sel], w, sig2,
+                         centred=True)
+    excess = np.full(n, np.nan)
+    excess[proj.frame[sel]] = r2 / (3.0 * sig2) - (1.0 + v)
+    excess[excluded] = np.nan
+    pad = np.concatenate([np.full(w, np.nan), excess, np.full(w, np.nan)])
+    windows = np.lib.stride_tricks.sliding_window_view(pad, 2 * w + 1)
+    with np.errstate(all="ignore"):
+        import warnings
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            med = np.nanmedian(windows, axis=1)
+    return np.maximum(np.nan_to_num(med, nan=0.0), 0.0)
+
+
 def _metric2(dq, rho):
     return dq[:, 0] ** 2 + dq[:, 1] ** 2 + (rho * dq[:, 2]) ** 2
 
 
-def _smooth_cost(z, owner, fi, t, excluded, dims, w, sig2):
+def _smooth_cost(z, owner, fi, t, excluded, dims, w, sig2, misfit=None, centred=False, cap=np.inf):
     """Per entry: -2 log of the mixture (left, right, both sides) of the local-line predictive
     densities of its own projection z, its k = dims free coordinates (constant left out).
 
@@ -259,9 +299,12 @@ def _smooth_cost(z, owner, fi, t, excluded, dims, w, sig2):
             s2 += u * tau * tau
             sz += u[:, None] * zs[nb]
             stz += (u * tau)[:, None] * zs[nb]
+    both = [a + b for a, b in zip(sums[-1], sums[1], strict=True)]
+    if centred:  # (r^2, v) of the two-sided fit, for motion_misfit
+        return _predictive(z, *both, dims, sig2, None, parts=True)
     terms = []
-    for parts in (sums[-1], sums[1], [a + b for a, b in zip(sums[-1], sums[1], strict=True)]):
-        terms.append(_predictive(z, *parts, dims, sig2))
+    for parts in (sums[-1], sums[1], both):
+        terms.append(_predictive(z, *parts, dims, sig2, misfit, cap=cap))
     terms = np.array(terms)  # (3, m) costs (inf where a side has no frame)
     finite = np.isfinite(terms)
     best = np.where(finite.any(axis=0), np.where(finite, terms, np.inf).min(axis=0), 0.0)
@@ -271,8 +314,9 @@ def _smooth_cost(z, owner, fi, t, excluded, dims, w, sig2):
     return np.where(avail > 0, cost, dims * np.log(1.0 + 4.0))  # no neighbour: a weak prior
 
 
-def _predictive(z, s0, s1, s2, sz, stz, dims, sig2):
-    """Cost of z under the local line through its neighbours: r^2 / (sigma^2 (1 + v)) + k log(1 + v)."""
+def _predictive(z, s0, s1, s2, sz, stz, dims, sig2, misfit=None, parts=False, cap=np.inf):
+    """Cost of z under the local line through its neighbours: r^2 / (sigma^2 (1 + v)) + k log(1 + v),
+    v the line's variance at the frame (in sigma^2); ``misfit`` (motion_misfit) widens the first term."""
     det = s0 * s2 - s1 * s1
     line = (s0 >= 2) & (det > 1e-12 * np.maximum(s0 * s2, 1e-300))
     safe = np.where(line, det, 1.0)
@@ -284,7 +328,12 @@ def _predictive(z, s0, s1, s2, sz, stz, dims, sig2):
     a = np.where(line[:, None], a_line, a_const)
     v = np.where(line, v_line, v_const)
     r2 = np.sum((z - a) ** 2, axis=1)
-    cost = r2 / (sig2 * (1.0 + v)) + dims * np.log1p(v)
+    if parts:
+        return np.where(s0 >= 1, r2, np.nan), v
+    # the misfit widens the prediction: a fast or kinked motion is predicted worse, for every
+    # state's free coordinates; what a pinned coordinate saves is bounded by the room it has
+    m = 0.0 if misfit is None else misfit
+    cost = r2 / (sig2 * (1.0 + v + m)) + dims * np.log1p(v + np.minimum(m, cap))
     return np.where(s0 >= 1, cost, np.inf)
 
 
