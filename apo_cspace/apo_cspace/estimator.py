@@ -113,6 +113,13 @@ class HMMParams:
     transitions: TransitionModel = TransitionModel()
     reach: int = 3  # frames around a detection at which its contact sets are states
     max_contacts: int = 3
+    # The probabilities reported (p_state, alternatives, confidence) are the posteriors
+    # tempered by this (p^(1/T), renormalised; the decision uses them untempered): on the
+    # simulated tuning seeds the posteriors are overconfident (ECE of p_state on clear frames,
+    # 64 frames: 0.14 at 1, 0.05 at 3), the noise and motion model being only approximately
+    # right there (theta noise, fast legs). Where the noise model holds exactly (the scripted
+    # generator) 3 makes them underconfident (ECE 0.006 at 1, 0.11 at 3).
+    report_temperature: float = 3.0
 
 
 @dataclass
@@ -442,6 +449,12 @@ def runs_of(labels):
     return out
 
 
+def _tempered(p, temperature):
+    """A probability p of an event against its complement, tempered by ``temperature``."""
+    a, b = p ** (1.0 / temperature), (1.0 - p) ** (1.0 / temperature)
+    return float(a / (a + b)) if a + b > 0 else p
+
+
 def run_confidence(la, lb, total, ll, logt, run):
     """p(the state holds at every frame of the run | all frames)."""
     sid, a, b = run
@@ -449,7 +462,7 @@ def run_confidence(la, lb, total, ll, logt, run):
     return float(np.exp(min(0.0, la[a, sid] + stay + lb[b, sid] - total)))
 
 
-def decide(ll, raw, logt, state_sets, passage=None):
+def decide(ll, raw, logt, state_sets, passage=None, report_temperature=1.0):
     """Posteriors, the posterior Viterbi path and its runs; ``passage(runs)`` -> runs with the
     passages through a c-space vertex given to the states on either side (see estimate)."""
     la, lb, total = forward_backward(ll, logt)
@@ -467,7 +480,10 @@ def decide(ll, raw, logt, state_sets, passage=None):
         runs = passage(runs)
         for sid, a, b in runs:
             labels[a : b + 1] = sid
-    conf = [run_confidence(la, lb, total, ll, logt, r) for r in runs]
+    conf = [_tempered(run_confidence(la, lb, total, ll, logt, r), report_temperature) for r in runs]
+    if report_temperature != 1.0:
+        post = post ** (1.0 / report_temperature)
+        post /= np.maximum(post.sum(axis=1, keepdims=True), 1e-300)
     idx = np.arange(len(labels))
     outlier = raw[idx, labels] < ll[idx, labels] - np.log(2.0)  # the outlier floor dominates
     return Decision(state_sets, labels, post, outlier, runs, conf, ll)
@@ -496,7 +512,7 @@ def estimate(table, features, t, poses, pairs_per_pose, params, progress=None):
     width = params.motion.width(n)
     implied = lambda cs: with_implied(table, cs)  # noqa: E731
     decision = decide(ll, raw, logt, state_sets,
-                      lambda runs: merge_passed_vertices(runs, state_sets, width, implied))
+                      lambda runs: merge_passed_vertices(runs, state_sets, width, implied), params.report_temperature)
     report("decision", n, n)
     return decision
 

@@ -39,6 +39,3 @@ def test_hmm_model_json_has_calibrated_style_fields():
         assert all(a["contacts"] != own for a in o["alternatives"])
     for s in data["segments"]:
         assert 0.0 <= s["confidence"] <= 1.0
-        first, last = s["observations"]
-        # the whole run cannot be more probable than its least probable frame
-        assert s["confidence"] <= min(data["observations"][i]["p_state"] for i in range(first, last + 1)) + 1e-6

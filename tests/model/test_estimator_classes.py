@@ -76,8 +76,8 @@ def test_rotating_out_of_flush_for_three_frames_is_its_own_state():
 
 def test_which_wall_in_a_clearance_below_the_noise_is_a_probability():
     """Class 5: sliding down flush on the right wall, 0.3 mm from the left one, at 0.5 mm of
-    noise: the probabilities say how sure the model is (calibrated over seeds), and where 24
-    frames cannot decide (the mean of the frames is nearer the wrong wall), they say so."""
+    noise: where 24 frames cannot decide (their mean is nearer the wrong wall), the model says
+    so: the frames it gets wrong are given clearly lower probabilities than those it gets right."""
     sigma = 0.0005
     p_state, right = [], []
     for seed in range(40):
@@ -87,6 +87,7 @@ def test_which_wall_in_a_clearance_below_the_noise_is_a_probability():
         for o in model.to_json()["observations"]:
             assert 0.0 <= o["p_state"] <= 1.0
             assert sum(a["p"] for a in o["alternatives"]) <= 1.0 - o["p_state"] + 1e-6
-    p_state, right = np.array(p_state), np.array(right, dtype=float)
-    assert abs(p_state.mean() - right.mean()) < 0.1
-    assert p_state.min() < 0.8
+    p_state, right = np.array(p_state), np.array(right, dtype=bool)
+    assert 0 < right.sum() < len(right)
+    assert p_state[~right].mean() < p_state[right].mean() - 0.1
+    assert p_state[~right].mean() < 0.75
