@@ -105,3 +105,16 @@ def test_cli_generate_physics(tmp_path, capsys):
     assert all("transition_distance" in f for f in truth["frames"])
     assert main(["generate", "--physics", "nowhere", "--out", str(tmp_path / "x")]) == 2
     assert "unknown simulated scene" in capsys.readouterr().err
+
+
+def test_scenes_show_their_contact_classes(demos):
+    def kinds(demo):
+        return [sorted(c.kind for c in cs) for cs in demo.true_contacts]
+
+    jam = demos["tilted-jam"]
+    assert sum(len(cs) == 2 and not any(c.kind == "ee" for c in cs) for cs in jam.true_contacts) >= 3  # jammed at two points
+    assert ["vv"] in kinds(demos["apex-corner"])
+    for name in ("peg-in-hole", "chamfered-hole", "u-slot", "tilted-jam"):
+        last = demos[name].true_contacts[-1]
+        assert [c.kind for c in last] == ["ee"], name  # seated on the floor, off the wall
+    assert not demos["u-slot"].true_contacts[0] and len(demos["u-slot"].scene.fixed) == 1

@@ -24,9 +24,13 @@ from shapely.geometry.polygon import orient
 
 MAX_STEP = 2e-4  # m in z: the largest move of one iterate (the linearisation's trust region)
 NEAR = 1e-3  # m: pairs closer than this (plus the step) are constraints of an instant
-DEEP = 1e-5  # m: a pair this far behind its segment's line is another side of the part, not a contact
-FEAS_TOL = 1e-13  # m: a linearised constraint counts as met within this
+DEEP = 5e-4  # m: a pair this far behind its segment's line is another side of a part (> a step's reach)
+EXTEND = 2e-3  # m: line distances hold this far past a segment's end at an inner corner
+FEAS_TOL = 1e-12  # m: a constraint counts as met within this
+DONE_STEP = 3e-7  # m: an instant is solved when its last move was this small
 ITERATIONS = 60  # iterates per instant at most (a 1 mm press converges in 3-6)
+HALVINGS = 12  # a move is halved at most this often (to 1/4096) before the instant gives up
+CURVATURE = 100.0  # 1/m: second-order error of a move s is below CURVATURE * s^2 (1 / (part size))
 
 
 def _rings(scene):
@@ -42,13 +46,20 @@ def _rings(scene):
 
 
 def _edges_of(pts):
+    """Segments of a ring: start a, unit direction u, outward normal n, and the range [lo, hi]
+    of the foot (along u from a) where the line distance holds: the segment, extended by
+    EXTEND past an end at a reflex or straight vertex (past an inner corner the solid goes
+    on behind the line; only at a convex corner does the distance turn round the end)."""
     a = pts
     b = np.roll(pts, -1, axis=0)
     d = b - a
     length = np.hypot(d[:, 0], d[:, 1])
     u = d / length[:, None]
     n = np.column_stack([u[:, 1], -u[:, 0]])  # outward: interior is on the left
-    return a, u, n, length
+    convex = _convex(pts)
+    lo = np.where(convex, 0.0, -EXTEND)
+    hi = length + np.where(np.roll(convex, -1), 0.0, EXTEND)
+    return a, u, n, lo, hi
 
 
 def _convex(pts):
@@ -61,15 +72,15 @@ def _segment_distance(px, py, seg):
     """Distance of points (P,) to segments (S,) seen from outside, and its gradient.
 
     Returns d, gx, gy (P, S): the signed line distance with the normal as gradient where the
-    foot lies on the segment, else the distance to the nearer end point with the unit vector
+    foot lies in the segment's range [lo, hi], else the distance to the nearer end point with the unit vector
     from it (never negative: a penetration shows on a neighbouring segment's line).
     """
-    ax, ay, ux, uy, nx, ny, length = seg
+    ax, ay, ux, uy, nx, ny, lo, hi = seg
     rx = px[:, None] - ax
     ry = py[:, None] - ay
     s = rx * ux + ry * uy
-    inside = (s >= 0.0) & (s <= length)
-    end = np.minimum(np.maximum(s, 0.0), length)
+    inside = (s >= lo) & (s <= hi)
+    end = np.minimum(np.maximum(s, lo), hi)
     ex = rx - end * ux
     ey = ry - end * uy
     dist = np.sqrt(ex * ex + ey * ey)
@@ -79,8 +90,8 @@ def _segment_distance(px, py, seg):
     return d, np.where(use_n, nx, ex * inv), np.where(use_n, ny, ey * inv)
 
 
-def _seg_arrays(a, u, n, length):
-    return (a[:, 0], a[:, 1], u[:, 0], u[:, 1], n[:, 0], n[:, 1], length)
+def _seg_arrays(a, u, n, lo, hi):
+    return (a[:, 0], a[:, 1], u[:, 0], u[:, 1], n[:, 0], n[:, 1], lo, hi)
 
 
 class ContactSim:
@@ -98,7 +109,7 @@ class ContactSim:
         self.fixed = shapely.union_all([shapely.Polygon(b.polygon) for b in scene.fixed])
         shapely.prepare(self.fixed)
         self.w = np.array([1.0, 1.0, self.rho])
-        self._last = None  # (pose, d, G) of the latest linearisation
+        self._last = None  # (pose, z, d, G) where the latest instant ended
 
     # --- geometry -------------------------------------------------------------------------
 
@@ -138,26 +149,47 @@ class ContactSim:
     # --- the solver --------------------------------------------------------------------------
 
     def settle(self, q_prev, q_cmd):
-        """The non-penetrating pose nearest q_cmd reached continuously from q_prev (feasible)."""
-        z = np.asarray(q_prev, float) * self.w
+        """The non-penetrating pose nearest q_cmd reached continuously from q_prev (feasible).
+
+        Each iterate projects q_cmd onto the distances linearised at the current pose and moves
+        at most MAX_STEP towards it, halving the move while it penetrates by more than its
+        second-order error (a first-order miss: a kink such as corner on corner); it stops
+        when the last move was below DONE_STEP. Should it not converge, the last iterate that
+        penetrates nothing is kept (the part snags there for this instant)."""
+        last = self._last
+        if last is not None and np.array_equal(last[0], q_prev):
+            z, d, G = last[1:]  # the previous instant ended here: same linearisation
+        else:
+            z = np.asarray(q_prev, float) * self.w
+            d, G = self._near(z)
         zc = np.asarray(q_cmd, float) * self.w
+        safe = (z, d, G)
         for _ in range(ITERATIONS):
-            q = z / self.w
-            if self._last is not None and np.array_equal(self._last[0], q):
-                d, G = self._last[1:]  # the previous instant ended here: same constraints
-            else:
-                d, G = self.pair_distances(q, (-DEEP, NEAR + 2 * MAX_STEP))
-                self._last = (q, d, G)
-            h = G @ z - d  # constraints G z' >= h
-            target = project(zc, G, h)
-            step = target - z
+            step = project(zc, G, G @ z - d) - z
             size = float(np.sqrt(step @ step))
             if size > MAX_STEP:
                 step *= MAX_STEP / size
-            z = z + step
-            if size <= 1e-12 and (len(d) == 0 or d.min() >= -FEAS_TOL):
-                break
-        return z / self.w
+            for _ in range(HALVINGS):
+                z_new = z + step
+                d_new, G_new = self._near(z_new)
+                moved = float(np.sqrt(step @ step))
+                if not len(d_new) or d_new.min() >= -FEAS_TOL - CURVATURE * moved * moved:
+                    break
+                step *= 0.5
+            else:
+                break  # snagged: no move along the linearisation stays out
+            z, d, G = z_new, d_new, G_new
+            if not len(d) or d.min() >= -FEAS_TOL:
+                safe = (z, d, G)
+                if size <= DONE_STEP:
+                    break
+        z, d, G = safe
+        q = z / self.w
+        self._last = (q, z, d, G)
+        return q
+
+    def _near(self, z):
+        return self.pair_distances(z / self.w, (-DEEP, NEAR + 2 * MAX_STEP))
 
     def follow(self, commanded):
         """Poses (N, 3) of the part along commanded poses (N, 3), from the first (free) one."""

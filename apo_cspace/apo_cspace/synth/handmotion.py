@@ -54,6 +54,13 @@ class HandPath:
         self.legs.append(HandLeg(tgt, float(duration), profile, name))
         return self
 
+    def mirrored(self):
+        """The same motion reflected in the plane x = 0: (x, y, theta) -> (-x, y, -theta)."""
+        m = np.array([-1.0, 1.0, -1.0])
+        legs = [HandLeg(leg.target * m, leg.duration, leg.profile, leg.name) for leg in self.legs]
+        tremor = tuple((amp, freq, phase + np.array([np.pi, 0.0, np.pi])) for amp, freq, phase in self.tremor)
+        return HandPath(self.name, self.start * m, legs, tremor, self.frames)
+
     @property
     def end(self):
         return np.asarray(self.legs[-1].target if self.legs else self.start, float).copy()

@@ -13,6 +13,7 @@ tolerances (2-3 sigma) from (scene, seed, frames, sigma). ``simulated_demos(spli
 yields many (seeds: ``apo_cspace.synth.seeds``).
 """
 
+import functools
 import math
 
 import numpy as np
@@ -76,22 +77,22 @@ def transition_distance(poses, fine_poses, fine_contacts, rho):
     return np.sqrt(np.min(np.sum(d * d, axis=2), axis=1))
 
 
-def simulate(scene, hand, frames, rng, sigma_xy, sigma_theta, corrupt=False, seed=None):
-    """A Demo of ``hand`` in ``scene`` with ``frames`` observations (see module docstring).
-
-    Fills the Demo's simulated fields: ``commanded``, ``transition_distance``, ``fine``,
-    ``corrupted``, ``source`` = "simulated".
-    """
-    rng = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
+def simulate_path(scene, hand, times=()):
+    """The part's motion under ``hand``: (grid t, poses, true contact sets) on the fine grid,
+    which includes every time of ``times``."""
     sim = ContactSim(scene)
-    table = FeatureTable(scene)
-    total = hand.duration
-    t = _frame_times(total, frames, rng, corrupt)
-    grid = np.unique(np.concatenate([hand.fine_times(FINE_STEP, sim.rho), t]))
-    commanded = hand.sample(grid)
-    poses = sim.follow(commanded)
-    fine_contacts = true_contacts(table, poses, EXACT)
+    grid = np.unique(np.concatenate([hand.fine_times(FINE_STEP, sim.rho), *[np.asarray(t, float) for t in times]]))
+    poses = sim.follow(hand.sample(grid))
+    return grid, poses, true_contacts(FeatureTable(scene), poses, EXACT)
+
+
+def observe(scene, hand, fine, t, rng, sigma_xy, sigma_theta, corrupt=False, seed=None):
+    """A Demo observing the simulated ``fine`` path (grid t, poses, contacts) at times t (on the
+    grid): Gaussian noise, and with ``corrupt`` 2 % outlier jumps of 8-20 sigma."""
+    grid, poses, fine_contacts = fine
     at = np.searchsorted(grid, t)
+    if not np.array_equal(grid[at], t):
+        raise ValueError("frame times must lie on the simulation grid")
     true_poses = poses[at]
     contacts = [fine_contacts[k] for k in at]
     noise = np.column_stack([rng.normal(0, sigma_xy, (len(t), 2)), rng.normal(0, sigma_theta, len(t))])
@@ -105,15 +106,24 @@ def simulate(scene, hand, frames, rng, sigma_xy, sigma_theta, corrupt=False, see
         noise[outlier, 0] = mag * np.cos(ang)
         noise[outlier, 1] = mag * np.sin(ang)
         noise[outlier, 2] = rng.choice([-1.0, 1.0], k) * rng.uniform(8, 20, k) * sigma_theta
+    rho = float(np.max(np.hypot(*np.asarray(scene.moving.polygon, float).T)))
     return Demo(
         scene, hand, t, true_poses, contacts, _segments(t, true_poses, contacts), true_poses + noise, outlier,
         [], sigma_xy, sigma_theta, seed, np.zeros(len(t), dtype=bool),
         source="simulated",
-        transition_distance=transition_distance(true_poses, poses, fine_contacts, sim.rho),
-        commanded=commanded[at],
-        fine=(grid, poses, fine_contacts),
+        transition_distance=transition_distance(true_poses, poses, fine_contacts, rho),
+        commanded=hand.sample(t),
+        fine=fine,
         corrupted=bool(corrupt),
     )
+
+
+def simulate(scene, hand, frames, rng, sigma_xy, sigma_theta, corrupt=False, seed=None):
+    """A Demo of ``hand`` in ``scene`` with ``frames`` observations (see the module docstring);
+    fills the Demo's simulated fields (commanded, transition_distance, fine, corrupted)."""
+    rng = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
+    t = _frame_times(hand.duration, frames, rng, corrupt)
+    return observe(scene, hand, simulate_path(scene, hand, [t]), t, rng, sigma_xy, sigma_theta, corrupt, seed)
 
 
 def with_tolerances(scene, k, sigma_xy, sigma_theta):
@@ -124,31 +134,58 @@ def with_tolerances(scene, k, sigma_xy, sigma_theta):
     return replace(scene, tolerances=tol)
 
 
-def simulated_demo(scene_name, seed, frames=64, sigma_mm=0.5, corrupt=None):
-    """One demonstration of the simulated sets. ``corrupt`` defaults to odd seeds."""
+BENCH_FRAMES = (64, 400)  # frame counts simulated together (one physics run serves both)
+
+
+def _corrupt(seed):
+    return int(seed) % 2 == 1
+
+
+def _motion(scene_name, seed):
+    index = list(SCENES).index(scene_name)
+    rng = np.random.default_rng([int(seed), index, 1])
+    clearance = float(rng.uniform(2e-4, 1e-3))
+    scene, hand = SCENES[scene_name](rng, clearance)
+    return scene, hand, clearance
+
+
+def _times(scene_name, seed, duration, frames):
+    index = list(SCENES).index(scene_name)
+    rng = np.random.default_rng([int(seed), index, 3, int(frames)])
+    return _frame_times(duration, frames, rng, _corrupt(seed))
+
+
+@functools.lru_cache(maxsize=32)
+def _physics(scene_name, seed, frame_counts):
+    scene, hand, clearance = _motion(scene_name, seed)
+    times = {f: _times(scene_name, seed, hand.duration, f) for f in frame_counts}
+    return scene, hand, clearance, times, simulate_path(scene, hand, list(times.values()))
+
+
+def simulated_demo(scene_name, seed, frames=64, sigma_mm=0.5):
+    """One demonstration of the simulated sets: motion and clearance from (scene, seed), frame
+    times from (scene, seed, frames), noise and tolerances (2-3 sigma) from all four. Odd
+    seeds are corrupted (outliers, dropped runs, uneven sampling)."""
     if scene_name not in SCENES:
         raise KeyError(f"no simulated scene {scene_name!r} (have: {', '.join(SCENES)})")
     if sigma_mm not in SIGMA_LEVELS:
         raise KeyError(f"sigma {sigma_mm} mm is not a level ({', '.join(map(str, SIGMA_LEVELS))})")
+    counts = tuple(sorted(set(BENCH_FRAMES) | {int(frames)}))
+    scene, hand, clearance, times, fine = _physics(scene_name, int(seed), counts)
     index = list(SCENES).index(scene_name)
-    motion_rng = np.random.default_rng([int(seed), index, 1])
-    clearance = float(motion_rng.uniform(2e-4, 1e-3))
-    scene, hand = SCENES[scene_name](motion_rng, clearance)
-    hand.frames = frames
-    noise_rng = np.random.default_rng([int(seed), index, 2, int(frames), int(round(sigma_mm * 10))])
+    rng = np.random.default_rng([int(seed), index, 2, int(frames), int(round(sigma_mm * 10))])
     sigma_xy, sigma_theta = sigma_mm * 1e-3, math.radians(SIGMA_LEVELS[sigma_mm])
-    scene = with_tolerances(scene, float(noise_rng.uniform(2.0, 3.0)), sigma_xy, sigma_theta)
-    if corrupt is None:
-        corrupt = int(seed) % 2 == 1
-    demo = simulate(scene, hand, frames, noise_rng, sigma_xy, sigma_theta, corrupt, seed=int(seed))
+    scene = with_tolerances(scene, float(rng.uniform(2.0, 3.0)), sigma_xy, sigma_theta)
+    demo = observe(scene, hand, fine, times[int(frames)], rng, sigma_xy, sigma_theta, _corrupt(seed), int(seed))
     demo.clearance = clearance
     return demo
 
 
-def simulated_demos(split="tuning", scenes=None, frames=(64, 400), sigmas=(0.2, 0.5, 1.0), n=10):
-    """Yield the first ``n`` seeds of a split for every scene x frames x sigma (that order)."""
+def simulated_demos(split="tuning", scenes=None, frames=BENCH_FRAMES, sigmas=tuple(SIGMA_LEVELS), n=10):
+    """Yield the first ``n`` seeds of a split for every scene x seed x frames x sigma (that
+    order: one physics run serves a seed's frame counts and noise levels)."""
     for name in scenes or SCENES:
-        for f in frames:
-            for s in sigmas:
-                for seed in split_seeds(split, n):
+        for seed in split_seeds(split, n):
+            for f in frames:
+                for s in sigmas:
                     yield simulated_demo(name, seed, f, s)
