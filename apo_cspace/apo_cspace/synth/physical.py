@@ -3,8 +3,8 @@
 ``simulate(scene, hand, frames, ...) -> Demo`` runs a commanded ``HandPath`` through
 ``contactsim`` on a fine time grid (the frame times included), reads the true contact sets
 off the exact geometry at 1e-7 m (``true_contacts``, reduced per formats.md), records per
-frame the distance (metric dx^2 + dy^2 + (rho dtheta)^2) from its true pose to the nearest
-configuration of the fine path where the true contact set changes, and observes the frames
+frame the distance (metric dx^2 + dy^2 + (rho dtheta)^2) from its true pose to the
+configurations of the fine path where its true contact state begins and ends, and observes the frames
 with Gaussian noise; ``corrupt`` adds 2 % outlier jumps, dropped runs and uneven sampling.
 
 ``simulated_demo(scene_name, seed, frames, sigma_mm)`` is one demonstration of the bench's
@@ -65,16 +65,25 @@ def _segments(t, poses, contacts):
     return segs
 
 
-def transition_distance(poses, fine_poses, fine_contacts, rho):
-    """Distance (N,) of poses to the nearest fine-path configuration where the contact set
-    changes (both sides of each change); inf when it never changes."""
-    change = [k for k in range(1, len(fine_contacts)) if fine_contacts[k] != fine_contacts[k - 1]]
-    if not change:
-        return np.full(len(poses), np.inf)
-    idx = np.unique(np.concatenate([np.array(change) - 1, np.array(change)]))
+def transition_distance(at, fine_poses, fine_contacts, rho):
+    """Distance (N,) from the fine-path poses at indices ``at`` to the configurations where
+    their own true contact state begins and ends (both sides of each change on the fine
+    path); inf when the state never changes."""
+    change = np.array([k for k in range(1, len(fine_contacts)) if fine_contacts[k] != fine_contacts[k - 1]], dtype=int)
+    at = np.asarray(at, dtype=int)
+    out = np.full(len(at), np.inf)
+    if not len(change):
+        return out
     w = np.array([1.0, 1.0, rho])
-    d = (poses[:, None, :] - fine_poses[None, idx, :]) * w
-    return np.sqrt(np.min(np.sum(d * d, axis=2), axis=1))
+    pos = np.searchsorted(change, at, side="right")  # changes at or before each frame
+    for bound in (pos - 1, pos):  # the change that began the frame's run, the one that ends it
+        ok = (bound >= 0) & (bound < len(change))
+        k = change[bound[ok]]
+        q = fine_poses[at[ok]]
+        for side in (k - 1, k):
+            d = np.sqrt(np.sum(((q - fine_poses[side]) * w) ** 2, axis=1))
+            out[ok] = np.minimum(out[ok], d)
+    return out
 
 
 def simulate_path(scene, hand, times=()):
@@ -111,7 +120,7 @@ def observe(scene, hand, fine, t, rng, sigma_xy, sigma_theta, corrupt=False, see
         scene, hand, t, true_poses, contacts, _segments(t, true_poses, contacts), true_poses + noise, outlier,
         [], sigma_xy, sigma_theta, seed, np.zeros(len(t), dtype=bool),
         source="simulated",
-        transition_distance=transition_distance(true_poses, poses, fine_contacts, rho),
+        transition_distance=transition_distance(at, poses, fine_contacts, rho),
         commanded=hand.sample(t),
         fine=fine,
         corrupted=bool(corrupt),
