@@ -30,9 +30,10 @@ CLEAR_STEP = 5e-5  # m
 CLEAR_TOL = 5e-7  # m
 CLEAR_SPLITS = 10
 # Bounds that do not depend on the data being kind (an outlier-driven fit deep in a part):
-CLEAR_BUDGET = 4  # samples a segment's path may gain by splitting, per sample it had (+ 64)
+CLEAR_BUDGET = 1  # samples a segment's path may gain by splitting, per sample it had (+ 64)
 PUSH_DEPTH_MAX = 1e-3  # m: the push band grows with the depth up to this
-PUSH_PAIRS = 8  # contacts tried per pushed sample (the first detected within the band)
+PUSH_PAIRS = 4  # contacts tried per pushed sample (the first detected within the band)
+PUSH_DEEPER = 2  # of those that still penetrate, the nearest this many are grown by one more
 
 
 def unwrap_like(q, ref):
@@ -206,7 +207,7 @@ def _push_one(table, features, state, q, origin, band, tol, gains):
         elif gains > 1:
             deeper.append((d, grown, cand))
     if best is None:
-        for _, grown, cand in sorted(deeper, key=lambda e: e[0]):
+        for _, grown, cand in sorted(deeper, key=lambda e: e[0])[:PUSH_DEEPER]:
             got = _push_one(table, features, grown, cand, origin, band, tol, gains - 1)
             if got is not None and (best is None or got[0] < best[0]):
                 best = got
