@@ -16,9 +16,9 @@
   <exec_depend>python3-opencv</exec_depend>
   <exec_depend>python3-open3d-pip</exec_depend>
   <exec_depend>python3-pybullet-pip</exec_depend>
-  <exec_depend>python3-rosbags-pip</exec_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>mcap-ros2-support</test_depend>
+  <test_depend>python3-rosbags-pip</test_depend>
   <export>
     <build_type>ament_python</build_type>
   </export>

@@ -20,7 +20,7 @@ KEYS = {"numpy": "python3-numpy", "shapely": "python3-shapely", "matplotlib": "p
         "pybullet": "python3-pybullet-pip", "pybullet_utils": "python3-pybullet-pip",
         "rosbags": "python3-rosbags-pip", "mcap": "mcap-ros2-support", "mcap_ros2": "mcap-ros2-support",
         "pytest": "python3-pytest", "hypothesis": "python3-hypothesis"}
-ROS = re.compile(r"^(rclpy|ament_index_python|std_srvs|rcl_interfaces|builtin_interfaces|\w+_msgs)$")
+ROS = re.compile(r"^(rclpy|ament_index_python|std_srvs|rcl_interfaces|builtin_interfaces|rosidl_parser|\w+_msgs)$")
 # pip-only imports without a rosdep key (see the comment in that package.xml)
 NO_KEY = {"apo_execution": {"ompl"}}
 
