@@ -66,13 +66,15 @@ def test_seed_reproduces_and_changes_the_demonstration():
     assert np.array_equal(a.observed, b.observed) and np.array_equal(a.t, b.t)
     assert a.true_contacts == b.true_contacts
     assert not np.array_equal(a.true_poses, c.true_poses)
-    assert a.corrupted is False and c.corrupted is False
+    assert a.corrupted and c.corrupted and a.outlier.sum() == b.outlier.sum() >= 1
     assert len(a.t) == 64 and np.all(np.diff(a.t) > 0)
 
 
 def test_corrupted_demo_has_outliers_gaps_and_exact_frame_count():
-    demo = simulated_demo("peg-in-hole", 1, 64, 0.5)
+    demo = simulated_demo("peg-in-hole", 1000, 64, 0.5)
     assert demo.corrupted and len(demo.t) == 64
+    assert not simulated_demo("peg-in-hole", 1001, 64, 0.5).corrupted
+    assert not simulated_demo("chamfered-hole", 1000, 64, 0.5).corrupted
     assert demo.outlier.sum() >= 1
     dt = np.diff(demo.t)
     assert dt.max() > 2.5 * np.median(dt)  # a dropped run shows as a gap in t

@@ -146,8 +146,10 @@ def with_tolerances(scene, k, sigma_xy, sigma_theta):
 BENCH_FRAMES = (64, 400)  # frame counts simulated together (one physics run serves both)
 
 
-def _corrupt(seed):
-    return int(seed) % 2 == 1
+def corrupted(scene_name, seed):
+    """Whether a demonstration of the sets is corrupted: every other seed, alternating between
+    neighbouring scenes, so one seed per scene already has both kinds."""
+    return (int(seed) + list(SCENES).index(scene_name)) % 2 == 0
 
 
 def _motion(scene_name, seed):
@@ -161,7 +163,7 @@ def _motion(scene_name, seed):
 def _times(scene_name, seed, duration, frames):
     index = list(SCENES).index(scene_name)
     rng = np.random.default_rng([int(seed), index, 3, int(frames)])
-    return _frame_times(duration, frames, rng, _corrupt(seed))
+    return _frame_times(duration, frames, rng, corrupted(scene_name, seed))
 
 
 @functools.lru_cache(maxsize=32)
@@ -173,8 +175,8 @@ def _physics(scene_name, seed, frame_counts):
 
 def simulated_demo(scene_name, seed, frames=64, sigma_mm=0.5):
     """One demonstration of the simulated sets: motion and clearance from (scene, seed), frame
-    times from (scene, seed, frames), noise and tolerances (2-3 sigma) from all four. Odd
-    seeds are corrupted (outliers, dropped runs, uneven sampling)."""
+    times from (scene, seed, frames), noise and tolerances (2-3 sigma) from all four. Half
+    are corrupted (outliers, dropped runs, uneven sampling; ``corrupted``)."""
     if scene_name not in SCENES:
         raise KeyError(f"no simulated scene {scene_name!r} (have: {', '.join(SCENES)})")
     if sigma_mm not in SIGMA_LEVELS:
@@ -185,7 +187,7 @@ def simulated_demo(scene_name, seed, frames=64, sigma_mm=0.5):
     rng = np.random.default_rng([int(seed), index, 2, int(frames), int(round(sigma_mm * 10))])
     sigma_xy, sigma_theta = sigma_mm * 1e-3, math.radians(SIGMA_LEVELS[sigma_mm])
     scene = with_tolerances(scene, float(rng.uniform(2.0, 3.0)), sigma_xy, sigma_theta)
-    demo = observe(scene, hand, fine, times[int(frames)], rng, sigma_xy, sigma_theta, _corrupt(seed), int(seed))
+    demo = observe(scene, hand, fine, times[int(frames)], rng, sigma_xy, sigma_theta, corrupted(scene_name, seed), int(seed))
     demo.clearance = clearance
     return demo
 
