@@ -50,13 +50,14 @@ def test_hovering_in_a_clearance_touches_nothing_and_pressing_makes_contact():
     assert true_contacts(table, poses[-1:])[0] == {Contact("ee", "peg/e1", "right/e3")}
 
 
-def test_guarded_approach_slows_before_the_first_contact(demos):
-    demo = demos["peg-in-hole"]
-    table = FeatureTable(demo.scene)
-    first = next(i for i, c in enumerate(demo.true_contacts) if c)
-    gap = clearance(table, demo.true_poses[:first])
-    near = int(np.sum(gap < 0.002))
-    assert near >= 4  # the last 2 mm take several frames (5-10 at 64 frames by design)
+@pytest.mark.parametrize(("frames", "least"), [(64, 4), (400, 20)])
+def test_guarded_approach_slows_before_the_first_contact(frames, least):
+    for name in ("peg-in-hole", "apex-corner"):
+        demo = simulated_demo(name, 0, frames, 0.5)
+        table = FeatureTable(demo.scene)
+        first = next(i for i, c in enumerate(demo.true_contacts) if c)
+        near = int(np.sum(clearance(table, demo.true_poses[:first]) < 0.002))
+        assert near >= least, name  # the last 2 mm take many frames (by design 5-9 of 64, 30-55 of 400)
 
 
 def test_seed_reproduces_and_changes_the_demonstration():

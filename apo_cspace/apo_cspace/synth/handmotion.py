@@ -41,7 +41,6 @@ class HandPath:
     start: np.ndarray
     legs: list = field(default_factory=list)
     tremor: tuple = ()  # ((amplitude (3,), frequency Hz (3,), phase (3,)), ...) summed sinusoids
-    frames: int = 64
 
     def add(self, target, duration, profile="minjerk", name=""):
         """Append a leg to ``target`` (a hold keeps the previous target); returns self."""
@@ -59,7 +58,7 @@ class HandPath:
         m = np.array([-1.0, 1.0, -1.0])
         legs = [HandLeg(leg.target * m, leg.duration, leg.profile, leg.name) for leg in self.legs]
         tremor = tuple((amp, freq, phase + np.array([np.pi, 0.0, np.pi])) for amp, freq, phase in self.tremor)
-        return HandPath(self.name, self.start * m, legs, tremor, self.frames)
+        return HandPath(self.name, self.start * m, legs, tremor)
 
     @property
     def end(self):
