@@ -179,7 +179,7 @@ class _Cell:
 
 
 HEAD = (f"{'':<34}{'n':>4}{'clear acc':>10}{'worst':>7}{'free>c':>8}{'runs3':>7}{'pos r':>7}{'>raw':>5}"
-        f"{'th r':>7}{'>raw':>5}{'ECE':>6}{'ms/obs':>8}{'warm':>7}{'max400 s':>9}{'t/o':>4}")
+        f"{'th r':>7}{'>raw':>5}{'ECE':>6}{'ms/obs':>8}{'warm':>7}{'max400 s':>9}{'t/o':>4}{'pen m':>9}")
 
 
 def _row(label, f):
@@ -188,7 +188,7 @@ def _row(label, f):
     return (f"{label:<34}{f['n']:>4}{f['acc']:>10.3f}{f['worst']:>7.2f}{100 * f['false']:>7.1f}%"
             f"{f['runs']:>4}/{f['n'] - f['timeouts'] - f['errors']:<2}{f['pos']:>7.2f}{f['pos_worse']:>5}"
             f"{f['th']:>7.2f}{f['th_worse']:>5}{ece:>6}{f['cold']:>8.3f}{f['warm']:>7.3f}{f['max400']:>9.2f}"
-            f"{f['timeouts']:>4}{bad}")
+            f"{f['timeouts']:>4}{f['pen']:>9.1e}{bad}")
 
 
 def _names(generator, wanted):
@@ -220,10 +220,11 @@ def run(args):
     print(machine_line())
     load = os.getloadavg()
     print(f"load average at start: {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
-    print(f"{args.seeds} demonstration(s) per cell; accuracy on frames clear of transitions (> 1 sigma from a state "
-          f"change, not next to one); free>c: truly free frames labelled in contact; runs3: sequence of runs of >= 3 "
+    print(f"{args.seeds} demonstration(s) per cell; accuracy on frames clear of transitions (> 1 sigma from where "
+          f"the frame's state begins and ends, not next to a change); free>c: truly free frames labelled in contact; runs3: sequence of runs of >= 3 "
           f"frames exact; pos r / th r: corrected/raw RMS (mean) and >raw: demonstrations worse than raw; ECE: "
-          f"expected calibration error of p_state; ms/obs cold (features anew) and warm, medians; t/o: over "
+          f"expected calibration error of p_state; ms/obs cold (features anew) and warm, medians; pen: deepest "
+          f"penetration of a model's path or corrected poses; t/o: over "
           f"{args.timeout:.0f} s")
     worker = _Worker()
     t_start = time.perf_counter()
