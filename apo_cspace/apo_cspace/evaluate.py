@@ -170,3 +170,22 @@ def score_model(scene, demo, model):
         p_state=model_p_state(model),
         right=right,
     )
+
+
+def frame_lines(scene, demo, model):
+    """One line per frame for people: index, clear of transitions (C), distance to where the
+    true state begins/ends (mm), true set | model set, corrected and raw position error (mm)."""
+    from apo_contacts.contacts import format_contact_set
+
+    table = FeatureTable(scene)
+    clear = clear_of_transitions(demo, table.m_radius)
+    dist = transition_distances(demo, table.m_radius)
+    lines = []
+    for i in range(len(demo.t)):
+        est = model.segments[model.labels[i]].state
+        cor = np.hypot(*(model.corrected[i] - demo.true_poses[i])[:2]) * 1e3
+        raw = np.hypot(*(demo.observed[i] - demo.true_poses[i])[:2]) * 1e3
+        mark = ("C" if clear[i] else " ") + ("O" if demo.outlier[i] else " ")
+        lines.append(f"{i:4d} {mark} {dist[i] * 1e3:7.2f}  {format_contact_set(demo.true_contacts[i])} | "
+                     f"{format_contact_set(est)}  {cor:.2f} {raw:.2f}")
+    return lines

@@ -53,3 +53,12 @@ def test_bench_runs_a_small_cell(capsys):
     assert rc == 0
     assert "simulated, heldout seeds (1000..1000)" in out and "apex-corner 64 0.5mm" in out
     assert "all scenes, sigma 0.5 mm" in out and "machine:" in out
+
+
+def test_frame_lines_show_truth_beside_the_model():
+    from apo_cspace.evaluate import frame_lines
+
+    demo = simulated_demo("apex-corner", 0, 64, 0.5)
+    model = build_model(demo.scene, demo.t, demo.observed, ModelParams.for_scene(demo.scene))
+    lines = frame_lines(demo.scene, demo, model)
+    assert len(lines) == 64 and " | " in lines[0] and "free" in lines[0]
