@@ -215,7 +215,14 @@ def run(args):
         raise InputError("--seeds", None, "must be 1..1000")
     if args.timeout <= 0:
         raise InputError("--timeout", None, "must be positive")
+    if any(f < 8 for f in args.frames):
+        raise InputError("--frames", None, "frame counts must be >= 8")
     generators = ["scripted", "simulated"] if args.generator == "both" else [args.generator]
+    if args.scenes:
+        known = {n for g in generators for n in _names(g, None)}
+        unknown = [n for n in args.scenes if n not in known]
+        if unknown:
+            raise InputError("--scenes", None, f"unknown {', '.join(unknown)} (have: {', '.join(sorted(known))})")
     splits = ["tuning", "heldout"] if args.split == "both" else [args.split]
     print(machine_line())
     load = os.getloadavg()
