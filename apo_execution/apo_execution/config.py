@@ -79,6 +79,40 @@ class HybridSettings:
     normal_stiffness_n_m: float = 10000.0  # weaker spring along the contact normals (drift 0.05 mm)
     damping_ratio: float = 1.0
     extent_margin_m: float = 0.0  # a contact pushes only where its features overlap
+    # the command follows each contact along its normal until the sensed force there is the
+    # reference (a displaced wall is followed, not hit): speed per newton of force error
+    follow_m_s_n: float = 0.004
+    max_follow_m: float = 3e-3  # the following never moves the command farther than this
+
+
+@dataclass(frozen=True)
+class MonitorSettings:
+    """Execution monitoring: the sensed contact state against the model's, and what to do.
+
+    A sensed point presses harder than ``touch_force_n`` to count; it belongs to an expected
+    contact on the same part whose normal is within ``normal_match_deg``. An expected contact
+    felt more than ``gap_tol_m`` before its predicted place moves the executor's estimate of
+    the world's offset (localize); one still not felt ``gap_tol_m`` past it, or an unexpected
+    contact lasting ``grace_s``, starts a recovery (trajectory paused) that may travel
+    ``max_search_m`` at ``seek_speed_m_s``; past that, or past ``force_limit_n`` for
+    ``force_limit_s``, the run stops.
+    """
+
+    enabled: bool = False
+    touch_force_n: float = 0.05
+    normal_match_deg: float = 30.0
+    gap_tol_m: float = 2e-4
+    grace_s: float = 0.003
+    force_limit_n: float = 20.0
+    force_limit_s: float = 0.05
+    seek_speed_m_s: float = 0.004
+    max_search_m: float = 3e-3
+    press_force_n: float = 0.5  # a slide off an unexpected contact keeps pressing this hard ...
+    clear_s: float = 0.03  # ... and ends when the contact stays gone this long
+    admittance_m_s_n: float = 0.002  # command speed per newton of force error in a slide
+    max_recoveries: int = 8
+    guard_m: float = 2e-3  # within this of a contact's surface (this segment's or the next) ...
+    guard_speed_m_s: float = 0.01  # ... the path runs at most this fast (guarded approach)
 
 
 @dataclass(frozen=True)
@@ -89,6 +123,7 @@ class ExecConfig:
     sim: SimSettings = field(default_factory=SimSettings)
     tol: Tolerances = field(default_factory=Tolerances)
     hybrid: HybridSettings = field(default_factory=HybridSettings)
+    monitor: MonitorSettings = field(default_factory=MonitorSettings)
     mode: str = "position"  # or "hybrid"
     contact_standoff_m: float = 2e-5  # command samples in contact this far off the modeled surface
     speed_scale: float = 1.0  # fraction of the velocity limits the time parametrisation uses

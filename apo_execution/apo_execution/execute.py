@@ -13,20 +13,28 @@ import numpy as np
 
 from apo_contacts.features import FeatureTable
 from apo_execution.config import ExecConfig
-from apo_execution.contact_geom import standoff_path
+from apo_execution.contact_geom import distance_rows, standoff_path
 from apo_execution.hybrid import HybridController
+from apo_execution.monitor import Monitor
+from apo_execution.sensing import expected_contacts, felt_forces, match
 from apo_execution.sim import JOINT_NAMES, GantrySim
 from apo_execution.validate import validate
+from apo_execution.world import Displacement
 
 CONTACT_FORCE_EPS_N = 1e-6  # a step with more total normal force than this is "in contact"
 
 
 class Execution:
-    """One run of a path: validation at construction, then ``advance`` until ``done``."""
+    """One run of a path: validation at construction, then ``advance`` until ``done``.
 
-    def __init__(self, scene, path, config=None, goal=None, frame_times=0, table=None):
+    ``world``: the simulated world's Displacement from the scene (world.py); the executor
+    never sees it: it validates, plans and monitors with ``scene`` and the sensed contacts.
+    """
+
+    def __init__(self, scene, path, config=None, goal=None, frame_times=0, table=None, world=None):
         config = config or ExecConfig()
         self.scene, self.path, self.cfg = scene, path, config
+        self.world = world or Displacement()
         self.table = table or FeatureTable(scene)
         self.goal = np.asarray(path.goal if goal is None else goal, dtype=float)
         self.wall0 = time.perf_counter()
@@ -42,12 +50,21 @@ class Execution:
         self.done = self.refusal is not None
         self.stopped = self.jammed = False
         self.frames, self.frame_times = [], []
+        self.monitor = None
+        if config.monitor.enabled:
+            self.monitor = Monitor(config.monitor, config.contact_standoff_m if config.mode == "position" else 0.0)
+        self.frame_events = []  # monitor events shown on each frame
         if self.done:
             return
-        self.sim = GantrySim(scene, config.limits, config.sim, start=self.traj.q[0])
+        self.sim = GantrySim(self.world.scene(scene), config.limits, config.sim, start=self.traj.q[0],
+                             grasp_rad=self.world.grasp_rad)
         self.dt = self.sim.dt
         self.end_time = self.traj.duration + config.tol.settle_s
         self.hold_q = None
+        self.tau = 0.0  # the trajectory's clock: stands still while a recovery runs
+        self.delta = np.zeros(3)  # command offset: the executor's estimate of the world's offset
+        self.paused = False
+        self.rate = 1.0  # the trajectory clock's rate (guarded approach)
         self._next = (None, None)
         self.stuck_s = 0.0
         n_seg = max(len(path.segments), 1)
@@ -62,6 +79,7 @@ class Execution:
         self.rec_t, self.rec_q, self.rec_qd, self.rec_cmd, self.rec_f = [], [], [], [], []
         if frame_times:
             self.frame_times = list(np.linspace(0.0, self.end_time, int(frame_times)))
+        self.m_centre = scene.moving.polygon.mean(axis=0)
         self.hybrid = None
         if config.mode == "hybrid":
             s = config.sim
@@ -92,27 +110,86 @@ class Execution:
             pass
         return self.result()
 
+    def _reference(self):
+        if self._next[0] == self.tau:
+            return self._next[1]
+        return self.traj.sample(self.tau)
+
+    def _sense(self, seg, contacts):
+        """Sensed contacts against the expected ones: the hybrid mode's following and the monitor."""
+        sim, mcfg, segs = self.sim, self.cfg.monitor, self.path.segments
+        q = sim.state()[0]
+        qb = q - self.delta  # where the executor believes the part is, in the model's scene
+        seen = sim.contacts()
+        cur = expected_contacts(self.table, contacts, qb)
+        near = set()
+        for k in (seg - 1, seg + 1):
+            if 0 <= k < len(segs):
+                near |= segs[k].contacts
+        around = cur + expected_contacts(self.table, near - set(contacts), qb)
+        idx = match(around, seen, math.radians(mcfg.normal_match_deg))
+        felt, unexpected = felt_forces(around, seen, idx, mcfg.touch_force_n)
+        felt = felt[:len(cur)]
+        if self.hybrid is not None and cur:
+            self.delta[:2] += self.hybrid.follow(cur, felt, self.dt)
+            r = np.hypot(*self.delta[:2])
+            if r > self.cfg.hybrid.max_follow_m:
+                self.delta[:2] *= self.cfg.hybrid.max_follow_m / r
+        if self.monitor is None:
+            return
+        # guarded approach: near the surfaces of this segment's and the next one's contacts the
+        # path runs at most guard_speed (an impact at full speed is a force spike in any mode)
+        rows = distance_rows(self.table, set(contacts) | (segs[seg + 1].contacts if seg + 1 < len(segs) else set()), qb)[0]
+        self.rate = 1.0
+        if len(rows) and np.min(np.abs(rows)) < mcfg.guard_m:
+            v = float(np.hypot(*self._reference()[1][:2]))
+            self.rate = min(1.0, mcfg.guard_speed_m_s / v) if v > 0 else 1.0
+        at_end = self.tau >= self.traj.duration
+        goal = ([], [])
+        if at_end and segs:
+            g = expected_contacts(self.table, segs[-1].contacts, qb)
+            gi = match(g, seen, math.radians(mcfg.normal_match_deg))
+            goal = (g, felt_forces(g, seen, gi, mcfg.touch_force_n)[0])
+        c, sn = math.cos(q[2]), math.sin(q[2])
+        centre = q[:2] + np.array([c * self.m_centre[0] - sn * self.m_centre[1], sn * self.m_centre[0] + c * self.m_centre[1]])
+        total = float(sum(row[3] for row in seen))
+        lag = (q - (self._reference()[0] + self.delta))[:2]
+        inc, self.paused, halt = self.monitor.step(sim.time, self.dt, cur, felt, unexpected, seen, total, centre,
+                                                   at_end, goal, lag)
+        self.delta[:2] += inc
+        if halt:
+            self.stop()
+
     def _step(self):
         sim, tol = self.sim, self.cfg.tol
         t = sim.time
         if self.hold_q is not None:
             q_ref, qd_ref, k = self.hold_q, np.zeros(3), None
-        elif self._next[0] == t:
-            q_ref, qd_ref, k = self._next[1]
         else:
-            q_ref, qd_ref, k = self.traj.sample(t)
+            q_ref, qd_ref, k = self._reference()
         seg = int(self.path.segment_of[self.traj.index[k]]) if k is not None else -1
         contacts = self.path.segments[seg].contacts if seg >= 0 and self.hold_q is None else ()
-        if self.hybrid is not None and contacts:
+        if self.hold_q is None and (self.monitor is not None or (self.hybrid is not None and contacts)):
+            self._sense(seg, contacts)
+        if self.hold_q is not None:
+            q_cmd, qd_ref = self.hold_q, np.zeros(3)
+        else:
+            q_cmd = q_ref + self.delta
+            qd_ref = qd_ref * (0.0 if self.paused else self.rate)
+        if self.hybrid is not None and contacts and self.hold_q is None:
             q, qd = sim.state()
-            sim.force_xy(self.hybrid.force(contacts, q_ref, qd_ref, q, qd), q_ref[2], qd_ref[2])
+            sim.force_xy(self.hybrid.force(contacts, q_cmd, qd_ref, q, qd, q_model=q_ref), q_cmd[2], qd_ref[2])
         else:  # free space (and holding): position control, which tracks tighter than the impedance
-            sim.command(q_ref, qd_ref)
+            sim.command(q_cmd, qd_ref)
         if self.frame_times and t >= self.frame_times[0]:
             self.frame_times.pop(0)
             self.frames.append((t, self.render()))
+            self.frame_events.append(len(self.monitor.events) if self.monitor else 0)
         sim.step()
-        pose = sim.peg_pose()
+        if self.hold_q is None:
+            rate = 0.0 if self.paused else self.rate
+            self.tau += self.dt * rate
+            self.end_time += self.dt * (1.0 - rate)  # the path's remaining time waits for recoveries
         force, _, pen = sim.contact_force()
         self.steps += 1
         self.max_pen = max(self.max_pen, pen)
@@ -127,9 +204,9 @@ class Execution:
         if self.hold_q is not None:
             q_now = self.hold_q
         else:
-            self._next = (sim.time, self.traj.sample(sim.time))  # also the next step's reference
-            q_now = self._next[1][0]
-        e = q_now - pose  # tracking error against the reference at the time of the reading
+            self._next = (self.tau, self.traj.sample(self.tau))  # also the next step's reference
+            q_now = self._next[1][0] + self.delta
+        e = q_now - sim.state()[0]  # tracking error of the joints against the command
         ep, eth = math.hypot(e[0], e[1]), abs(e[2])
         if self.hold_q is None:
             self.err_max, self.err_th_max = max(self.err_max, ep), max(self.err_th_max, eth)
@@ -138,6 +215,9 @@ class Execution:
                 self.stuck_s += self.dt
                 if self.stuck_s >= tol.jam_time_s:
                     self.jammed = True
+                    if self.monitor is not None:
+                        self.monitor.log(sim.time, f"stuck: tracking error {1e3 * ep:.2f} mm, {eth:.3f} rad for "
+                                         f"{tol.jam_time_s:.2f} s", [], sim.contacts(), "stop")
                     self.stop()
             else:
                 self.stuck_s = 0.0
@@ -146,10 +226,23 @@ class Execution:
             self.rec_t.append(sim.time)
             self.rec_q.append(q)
             self.rec_qd.append(qd)
-            self.rec_cmd.append(q_ref)
+            self.rec_cmd.append(q_cmd)
             self.rec_f.append(force)
         if sim.time >= self.end_time - 1e-12:
             self.done = True
+            self._final_check()
+
+    def _final_check(self):
+        """Monitoring: a run that ends away from the goal it believes in ends stopped, with an event."""
+        if self.monitor is None or self.stopped:
+            return
+        q = self.sim.state()[0] - self.delta
+        dp, dth = math.hypot(*(q[:2] - self.goal[:2])), abs(q[2] - self.goal[2])
+        tol = self.cfg.tol
+        if dp > tol.goal_position_m or dth > tol.goal_theta_rad:
+            self.monitor.log(self.sim.time, f"goal not reached: {1e3 * dp:.2f} mm, {dth:.3f} rad from the "
+                             "modeled goal (offset estimate applied)", [], self.sim.contacts(), "stop")
+            self.stopped = True
 
     def render(self, width=320, height=240):
         """RGB image (h, w, 3) of the current state (TinyRenderer, oblique view from above)."""
@@ -163,14 +256,19 @@ class Execution:
         goal = [float(v) for v in self.goal]
         base = {"goal": goal, "refused": self.refusal is not None, "reason": str(self.refusal or ""),
                 "mode": self.cfg.mode}
+        if not self.world.is_identity:
+            base["world"] = {**self.world.to_json(), "goal": [float(v) for v in self.world.apply(self.goal)]}
+        if self.monitor is not None:
+            base["monitor"] = list(self.monitor.events)
         if self.refusal is not None:
             base.update({"success": False, "final": None, "final_error": None, "peak_contact_force_n": 0.0,
                          "mean_contact_force_n": 0.0, "jammed": False, "stopped": False, "duration_s": 0.0,
                          "moved": False})
             return base
         final = self.sim.peg_pose()
-        dp = float(np.hypot(*(final[:2] - self.goal[:2])))
-        dth = float(abs(final[2] - self.goal[2]))
+        goal_w = self.world.apply(self.goal)  # success is judged in the simulated world
+        dp = float(np.hypot(*(final[:2] - goal_w[:2])))
+        dth = float(abs(final[2] - goal_w[2]))
         tol = self.cfg.tol
         ok = dp <= tol.goal_position_m and dth <= tol.goal_theta_rad and not self.jammed and not self.stopped
         n_track = max(self.steps, 1)
@@ -191,6 +289,7 @@ class Execution:
             "tracking_error": {"max_position_m": self.err_max, "rms_position_m": math.sqrt(self.err_sq / n_track),
                                "max_theta_rad": self.err_th_max},
             "max_penetration_m": float(self.max_pen),
+            "offset_estimate_m": [float(v) for v in self.delta[:2]],
             "segments": segs,
             "tolerances": {"goal_position_m": tol.goal_position_m, "goal_theta_rad": tol.goal_theta_rad},
             "sim": {"time_step_s": self.cfg.sim.time_step_s, "steps": self.steps,
@@ -208,14 +307,16 @@ class Execution:
             self.sim.close()
 
 
-def execute(scene, path, config=None, goal=None, frame_times=0):
-    """Validate and run path to the end; returns (result dict, frames [(t, rgb)])."""
-    ex = Execution(scene, path, config, goal=goal, frame_times=frame_times)
+def execute(scene, path, config=None, goal=None, frame_times=0, world=None):
+    """Validate and run path to the end (in ``world``, a Displacement of the scene's fixed parts
+    that only the simulator sees); returns (result dict, frames [(t, rgb)])."""
+    ex = Execution(scene, path, config, goal=goal, frame_times=frame_times, world=world)
     try:
         if not ex.done:
             ex.run()
             if frame_times:
                 ex.frames.append((ex.sim.time, ex.render()))
+                ex.frame_events.append(len(ex.monitor.events) if ex.monitor else 0)
         return ex.result(), ex.frames
     finally:
         ex.close()

@@ -9,11 +9,18 @@ Force f = k P_t e + k_n P_n e + D de - F sum_r n_r over (x, y), with n_r the xy 
 contact normals (signed-distance gradients, > 0 outside), P_n the projector onto their span
 and P_t = I - P_n. The weaker normal spring k_n bounds the drift where a modeled contact is
 not there (F / k_n).
+
+Following (``follow``): the sensors report the force on each expected contact; the command
+moves along that contact's normal toward it while the force is below the reference and away
+while it is above, so in a world displaced from the model's the contact is made and kept at
+about the reference force (an admittance loop around the force reference).
 """
 
 import numpy as np
 
 from apo_execution.contact_geom import normals as contact_normals
+
+FOLLOW_FORCE_CLIP_N = 2.0  # force errors beyond this move the command no faster
 
 
 class HybridController:
@@ -31,12 +38,23 @@ class HybridController:
             return np.zeros((0, 2))
         return contact_normals(self.table, contacts, q_ref, self.s.extent_margin_m)[:, :2]
 
-    def force(self, contacts, q_ref, qd_ref, q, qd):
+    def force(self, contacts, q_ref, qd_ref, q, qd, q_model=None):
+        """x, y forces toward the command q_ref; the normals are those at ``q_model`` (the
+        reference in the model's scene, before any following offset; default q_ref)."""
         e, de = (q_ref - q)[:2], (qd_ref - qd)[:2]
-        n = self.normals(contacts, q_ref)
+        n = self.normals(contacts, q_ref if q_model is None else q_model)
         f = self.d * de
         if len(n) == 0:
             return f + self.k * e
         pn = n.T @ np.linalg.pinv(n @ n.T) @ n  # (2, 2) projector onto the normals' span
         en = pn @ e
         return f + self.k * (e - en) + self.kn * en - self.s.normal_force_n * n.sum(axis=0)
+
+    def follow(self, expected, felt, dt):
+        """Command offset increment (2,) [m] over dt: along each expected contact's normal,
+        ``follow_m_s_n`` x (felt - reference force); ``expected`` from sensing.expected_contacts."""
+        step = np.zeros(2)
+        for e, f in zip(expected, felt, strict=True):
+            err = min(max(f - self.s.normal_force_n, -FOLLOW_FORCE_CLIP_N), FOLLOW_FORCE_CLIP_N)
+            step += e.normal * (self.s.follow_m_s_n * err * dt)
+        return step

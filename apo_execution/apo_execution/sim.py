@@ -46,9 +46,12 @@ FIXED_COLOR = (0.55, 0.6, 0.7, 1.0)
 class GantrySim:
     """A fresh pybullet world for one scene; ``step()`` advances one fixed time step."""
 
-    def __init__(self, scene, limits=None, settings=None, start=(0.0, 0.0, 0.0)):
+    def __init__(self, scene, limits=None, settings=None, start=(0.0, 0.0, 0.0), grasp_rad=0.0):
+        """``scene``: the world to simulate; ``grasp_rad``: the part held turned by this much
+        about its body origin (joint positions then differ from the part's pose in theta)."""
         limits, settings = limits or GantryLimits(), settings or SimSettings()
         self.scene, self.limits, self.settings = scene, limits, settings
+        self.grasp_rad = float(grasp_rad)
         self._lim = limits.arrays()
         import sys
 
@@ -137,7 +140,9 @@ class GantrySim:
         """
         bc, s = self.bc, self.settings
         gap = s.peg_z_gap_m
-        pieces = convex_pieces(self.scene.moving.polygon)
+        c, sn = np.cos(self.grasp_rad), np.sin(self.grasp_rad)
+        held = self.scene.moving.polygon @ np.array([[c, sn], [-sn, c]])  # in the wrist frame
+        pieces = convex_pieces(held)
         ids, centres = [], []
         for piece in pieces:
             col, vis, c = self._piece_shapes(piece, gap, self.scene.thickness - gap, PEG_COLOR)
@@ -158,7 +163,7 @@ class GantrySim:
         th = pybullet.getEulerFromQuaternion(orn)[2]
         c, s = np.cos(th), np.sin(th)
         cx, cy = self.peg_centres[0]
-        return np.array([pos[0] - (c * cx - s * cy), pos[1] - (s * cx + c * cy), th])
+        return np.array([pos[0] - (c * cx - s * cy), pos[1] - (s * cx + c * cy), th + self.grasp_rad])
 
     # --- control and state --------------------------------------------------------------
     def command(self, q, qd=(0.0, 0.0, 0.0)):
@@ -211,6 +216,20 @@ class GantrySim:
                     per[name] = per.get(name, 0.0) + p[9]
                     depth = max(depth, -p[8])
         return float(sum(per.values())), per, depth
+
+    def contacts(self):
+        """What the contact sensors report: one row per touching point between the peg and a
+        fixed part, as (part name, point (2,) on the part [m], normal (2,) pointing from the part
+        toward the peg, normal force [N]); points without force are left out."""
+        out = []
+        for peg in self.peg_ids:
+            for p in pybullet.getContactPoints(bodyA=peg, physicsClientId=self.cid):
+                name = self.owner.get(p[2])
+                if name is not None and p[9] > 0.0:
+                    n = np.array(p[7][:2])
+                    norm = float(np.hypot(*n))
+                    out.append((name, np.array(p[6][:2]), n / norm if norm > 1e-9 else n, float(p[9])))
+        return out
 
     def close(self):
         try:
