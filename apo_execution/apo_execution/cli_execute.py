@@ -1,14 +1,16 @@
 """``apo execute``: validate a model's path and run it on the simulated gantry (offline)."""
 
+import math
 import os
 
 from apo_contacts.errors import InputError
 from apo_contacts.features import FeatureTable
 from apo_contacts.scene import load_scene
 from apo_cspace.io import write_json
-from apo_execution.config import ExecConfig
+from apo_execution.config import ExecConfig, MonitorSettings
 from apo_execution.execute import execute
 from apo_execution.modelio import load_model
+from apo_execution.world import Displacement
 
 N_FRAMES = 6
 
@@ -22,6 +24,13 @@ def register(parser):
     parser.add_argument("--mode", choices=("position", "hybrid"), default="position",
                         help="position control, or hybrid (small force along the contact normals)")
     parser.add_argument("--speed-scale", type=float, default=1.0, help="fraction of the velocity limits (0, 1]")
+    parser.add_argument("--displace", type=float, nargs=3, metavar=("DX", "DY", "DTHETA"), default=(0.0, 0.0, 0.0),
+                        help="simulate the fixed parts moved by this rigid motion (m, m, rad about the world "
+                             "origin); the executor still plans with the scene")
+    parser.add_argument("--grasp-rotate", type=float, default=0.0, metavar="DTHETA",
+                        help="simulate the part held turned by this much in the gripper (rad)")
+    parser.add_argument("--monitor", action="store_true",
+                        help="monitor the sensed contact state against the model's; recover or stop on deviations")
     parser.set_defaults(func=run)
 
 
@@ -34,20 +43,27 @@ def run(args):
     out_dir = os.path.dirname(os.path.abspath(args.output))
     if not os.path.isdir(out_dir):
         raise InputError(args.output, None, "output folder does not exist")
-    cfg = ExecConfig(mode=args.mode, speed_scale=args.speed_scale)
-    result, frames = execute(scene, path, cfg, frame_times=N_FRAMES if args.frames else 0)
+    if not all(math.isfinite(v) for v in (*args.displace, args.grasp_rotate)):
+        raise InputError("--displace/--grasp-rotate", None, "must be finite numbers")
+    world = Displacement(*args.displace, grasp_rad=args.grasp_rotate)
+    cfg = ExecConfig(mode=args.mode, speed_scale=args.speed_scale,
+                     monitor=MonitorSettings(enabled=bool(args.monitor)))
+    result, frames = execute(scene, path, cfg, frame_times=N_FRAMES if args.frames else 0, world=world)
     if args.frames and frames:
         from apo_execution.render import write_filmstrip
 
         os.makedirs(args.frames, exist_ok=True)
         png = os.path.join(args.frames, "filmstrip.png")
-        write_filmstrip(frames, png, f"{scene.name}: {'success' if result['success'] else 'failure'}")
+        write_filmstrip(frames, png, f"{scene.name}: {'success' if result['success'] else 'failure'}",
+                        events=result.get("monitor"))
         result["frames"] = png
     write_json(args.output, result)
     if result["refused"]:
         raise InputError(args.model, result["reason"].split(":")[0], "refused: " + result["reason"].split(": ", 1)[-1])
-    status = "success" if result["success"] else ("jammed" if result["jammed"] else "failed")
+    status = "success" if result["success"] else ("jammed" if result["jammed"] else
+                                                  "stopped" if result["stopped"] else "failed")
     e = result["final_error"]
     print(f"{status}: final error {1e3 * e['position_m']:.3f} mm, {e['theta_rad']:.4f} rad; "
-          f"peak contact force {result['peak_contact_force_n']:.2f} N; {result['duration_s']:.2f} s -> {args.output}")
+          f"peak contact force {result['peak_contact_force_n']:.2f} N; {result['duration_s']:.2f} s"
+          + (f"; {len(result['monitor'])} monitor events" if "monitor" in result else "") + f" -> {args.output}")
     return 0 if result["success"] else 1

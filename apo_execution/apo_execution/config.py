@@ -99,16 +99,18 @@ class MonitorSettings:
     """
 
     enabled: bool = False
+    sense_period_s: float = 0.003  # the contact sensors are read (and the monitor runs) this often
     touch_force_n: float = 0.05
     normal_match_deg: float = 30.0
     gap_tol_m: float = 2e-4
-    grace_s: float = 0.003
+    grace_s: float = 0.003  # (at least one sensor reading)
     force_limit_n: float = 20.0
     force_limit_s: float = 0.05
     seek_speed_m_s: float = 0.004
     max_search_m: float = 3e-3
     press_force_n: float = 0.5  # a slide off an unexpected contact keeps pressing this hard ...
-    clear_s: float = 0.03  # ... and ends when the contact stays gone this long
+    clear_s: float = 0.03  # ... and ends when the contact stays gone this long with the part
+    drop_m: float = 5e-5  # this far past the face (a corner dropped off it)
     admittance_m_s_n: float = 0.002  # command speed per newton of force error in a slide
     max_recoveries: int = 8
     guard_m: float = 2e-3  # within this of a contact's surface (this segment's or the next) ...

@@ -65,6 +65,8 @@ class Execution:
         self.delta = np.zeros(3)  # command offset: the executor's estimate of the world's offset
         self.paused = False
         self.rate = 1.0  # the trajectory clock's rate (guarded approach)
+        self.sense_every = max(1, int(round(config.monitor.sense_period_s / self.dt)))
+        self.sense_dt = self.sense_every * self.dt
         self._next = (None, None)
         self.stuck_s = 0.0
         n_seg = max(len(path.segments), 1)
@@ -131,7 +133,7 @@ class Execution:
         felt, unexpected = felt_forces(around, seen, idx, mcfg.touch_force_n)
         felt = felt[:len(cur)]
         if self.hybrid is not None and cur:
-            self.delta[:2] += self.hybrid.follow(cur, felt, self.dt)
+            self.delta[:2] += self.hybrid.follow(cur, felt, self.sense_dt)
             r = np.hypot(*self.delta[:2])
             if r > self.cfg.hybrid.max_follow_m:
                 self.delta[:2] *= self.cfg.hybrid.max_follow_m / r
@@ -154,8 +156,8 @@ class Execution:
         centre = q[:2] + np.array([c * self.m_centre[0] - sn * self.m_centre[1], sn * self.m_centre[0] + c * self.m_centre[1]])
         total = float(sum(row[3] for row in seen))
         lag = (q - (self._reference()[0] + self.delta))[:2]
-        inc, self.paused, halt = self.monitor.step(sim.time, self.dt, cur, felt, unexpected, seen, total, centre,
-                                                   at_end, goal, lag)
+        inc, self.paused, halt = self.monitor.step(sim.time, self.sense_dt, cur, felt, unexpected, seen, total, centre,
+                                                   at_end, goal, lag, q[:2])
         self.delta[:2] += inc
         if halt:
             self.stop()
@@ -169,7 +171,8 @@ class Execution:
             q_ref, qd_ref, k = self._reference()
         seg = int(self.path.segment_of[self.traj.index[k]]) if k is not None else -1
         contacts = self.path.segments[seg].contacts if seg >= 0 and self.hold_q is None else ()
-        if self.hold_q is None and (self.monitor is not None or (self.hybrid is not None and contacts)):
+        if self.hold_q is None and (self.monitor is not None or (self.hybrid is not None and contacts)) \
+                and self.steps % self.sense_every == 0:
             self._sense(seg, contacts)
         if self.hold_q is not None:
             q_cmd, qd_ref = self.hold_q, np.zeros(3)

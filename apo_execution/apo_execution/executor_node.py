@@ -2,7 +2,9 @@
 
 Subscribes ``scene`` (or parameter ``scene_file``), ``model/json`` (segments, for the hybrid
 mode), ``model/path`` (latched; each new path is one execution request) and ``executor/stop``.
-Publishes ``gantry/joint_states`` while a gantry exists, the commanded ``gantry/joint_trajectory``
+Parameters ``world_dx_m``, ``world_dy_m``, ``world_dtheta_rad``, ``grasp_rotate_rad`` move the
+simulated world only (the executor still plans with the scene); ``monitor`` turns on execution
+monitoring, whose events go to ``executor/monitor``. Publishes ``gantry/joint_states`` while a gantry exists, the commanded ``gantry/joint_trajectory``
 once a path is accepted, and ``executor/status`` (latched): waiting, refused (with the reason;
 the robot does not move), executing, stopped, done (the execution result of formats.md).
 The simulation advances on a steady timer, ``real_time_factor`` times faster than the wall.
@@ -13,10 +15,11 @@ import numpy as np
 from apo_contacts.errors import InputError
 from apo_contacts.features import FeatureTable
 from apo_contacts.scene import load_scene
-from apo_execution.config import ExecConfig, Tolerances
+from apo_execution.config import ExecConfig, MonitorSettings, Tolerances
 from apo_execution.execute import Execution
 from apo_execution.modelio import model_from_json, path_from_poses
 from apo_execution.sim import JOINT_NAMES
+from apo_execution.world import Displacement
 
 RESULT_SKIP = ("joint_states",)  # bulky result fields left out of the status message
 
@@ -43,20 +46,33 @@ def make_node():
                           "validation: deepest allowed overlap of a path sample with a fixed part [m]")
             standoff = declare(self, "contact_standoff_m", ExecConfig.contact_standoff_m,
                                "command samples in contact this far off the modeled surfaces [m]")
+            world = Displacement(declare(self, "world_dx_m", 0.0, "simulated fixed parts moved along x [m]"),
+                                 declare(self, "world_dy_m", 0.0, "simulated fixed parts moved along y [m]"),
+                                 declare(self, "world_dtheta_rad", 0.0,
+                                         "simulated fixed parts turned about the world origin [rad]"),
+                                 grasp_rad=declare(self, "grasp_rotate_rad", 0.0,
+                                                   "simulated part held turned in the gripper [rad]"))
+            monitor = declare(self, "monitor", False, "monitor the sensed contact state; recover or stop")
             if mode not in ("position", "hybrid"):
                 raise InputError("parameters", "mode", f"{mode!r} is not position or hybrid")
+            if not np.all(np.isfinite([world.dx, world.dy, world.dtheta, world.grasp_rad])):
+                raise InputError("parameters", "world_*", "the simulated world's displacement must be finite")
             if not 0 < speed <= 1 or self.rate_hz <= 0 or self.rtf <= 0 or min(pos_tol, th_tol, pen) <= 0 \
                     or not 0 <= standoff < 1e-3:
                 raise InputError("parameters", None, "speed_scale in (0, 1]; rates, factor, tolerances > 0; "
                                  "contact_standoff_m in [0, 0.001)")
             tol = Tolerances(goal_position_m=pos_tol, goal_theta_rad=th_tol, max_penetration_m=pen)
-            self.cfg = ExecConfig(mode=mode, speed_scale=speed, tol=tol, contact_standoff_m=standoff)
+            self.cfg = ExecConfig(mode=mode, speed_scale=speed, tol=tol, contact_standoff_m=standoff,
+                                  monitor=MonitorSettings(enabled=monitor))
+            self.world = world
+            self.events_sent = 0
             self.scene = self.table = self.execution = None
             self.model_json = None
             self.pending_path = None
             self.pub_state = publisher(self, topics.GANTRY_JOINT_STATES)
             self.pub_traj = publisher(self, topics.GANTRY_TRAJECTORY)
             self.pub_status = publisher(self, topics.EXECUTOR_STATUS)
+            self.pub_monitor = publisher(self, topics.EXECUTOR_MONITOR)
             self.subs = [subscribe(self, topics.MODEL_JSON, self.on_model_json),
                          subscribe(self, topics.MODEL_PATH, self.on_path),
                          subscribe(self, topics.EXECUTOR_STOP, self.on_stop)]
@@ -121,7 +137,8 @@ def make_node():
         # --- execution ------------------------------------------------------------------
         def start(self, path):
             old = self.execution
-            ex = Execution(self.scene, path, self.cfg, table=self.table)
+            ex = Execution(self.scene, path, self.cfg, table=self.table, world=self.world)
+            self.events_sent = 0
             if ex.refusal is not None:
                 ex.close()
                 self.refuse(ex.refusal.where, ex.refusal.reason)  # the previous gantry keeps holding
@@ -146,10 +163,19 @@ def make_node():
                 return
             if not ex.done:
                 steps = max(1, int(round(self.rtf / (self.rate_hz * ex.dt))))
-                if ex.advance(steps):
+                done = ex.advance(steps)
+                self.publish_events(ex)
+                if done:
                     self.finish(ex)
             q, qd = ex.sim.state()
             self.pub_state.publish(cv.joint_state_to_msg(self.now_s(), q, qd, joint_names=JOINT_NAMES))
+
+        def publish_events(self, ex):
+            events = ex.monitor.events if ex.monitor is not None else ()
+            for ev in events[self.events_sent:]:
+                self.pub_monitor.publish(cv.monitor_event_to_msg(self.now_s(), ev))
+                self.get_logger().warning(f"monitor: {ev['deviation']}: {ev['action']}")
+            self.events_sent = len(events)
 
         def finish(self, ex):
             res = {k: v for k, v in ex.result().items() if k not in RESULT_SKIP}

@@ -44,6 +44,7 @@ class Recovery:
     clear_s: float = 0.0
     started: float = 0.0
     silent: bool = False  # a goal seat found within tolerance is no deviation
+    pressed: float = 0.0  # slide: the command's motion along the face normal (undone at the end)
 
 
 class Monitor:
@@ -75,18 +76,19 @@ class Monitor:
         """Events that report a deviation (a recovery's end is no new one)."""
         return [e for e in self.events if e["deviation"] != "recovered"]
 
-    def step(self, t, dt, cur, felt, unexpected, seen, total_n, centre, at_end, goal_expected, lag=None):
+    def step(self, t, dt, cur, felt, unexpected, seen, total_n, centre, at_end, goal_expected, lag=None, pos=None):
         """One control step. ``cur``: expected contacts of the current segment (Expected),
         ``felt`` (len(cur),) force on each, ``unexpected`` felt points matched to no expected
         contact nearby, ``centre`` (2,) the part's centre, ``at_end``: the path is finished,
         ``goal_expected``/its felt forces: the final segment's contacts, ``lag`` (2,) the
-        joints' position minus the command.
+        joints' position minus the command, ``pos`` (2,) the joints' x, y.
         Returns (command offset increment (2,), pause the trajectory, stop)."""
         s = self.s
         self.over_s = self.over_s + dt if total_n > s.force_limit_n else 0.0
         if self.over_s >= s.force_limit_s:
             self.log(t, "force over limit", cur, seen, "stop", force_n=round(float(total_n), 3))
             return np.zeros(2), True, True
+        self.pos = np.zeros(2) if pos is None else np.asarray(pos, float)
         if self.recovery is not None:
             return self._recover(t, dt, cur, felt, unexpected, seen, goal_expected)
         touch = s.touch_force_n
@@ -145,6 +147,7 @@ class Monitor:
         n = n / max(np.hypot(*n), 1e-12)
         p = np.sum([row[1] * row[3] for row in unexpected], axis=0) / f.sum()
         tan = np.array([-n[1], n[0]])
+        self.face_pos = self.pos.copy()
         side = float(np.dot(tan, centre - p))
         self.unexpected_s = 0.0
         if not self._count(t, cur, seen):
@@ -158,6 +161,7 @@ class Monitor:
                      "recover: slide along its face toward the part's centre until it is gone")
         # the command went on into the face before the contact was felt: bring it back to the part
         lift = 0.0 if lag is None else max(float(np.dot(lag, n)), 0.0)
+        self.recovery.pressed = lift
         return n * lift, True, False
 
     def _recover(self, t, dt, cur, felt, unexpected, seen, goal_expected):
@@ -177,13 +181,15 @@ class Monitor:
                              recovery=r.kind)
                 return -r.direction * min(self.retract_m, r.travelled), False, False
         else:
-            if not unexpected:
-                r.clear_s += dt  # gone while pressing toward it: the part is past it
+            dropped = float(np.dot(self.face_pos - self.pos, r.normal)) >= s.drop_m
+            if not unexpected and (dropped or np.allclose(r.direction, r.normal)):
+                r.clear_s += dt  # gone, and the part moved past the face: the slide is done
                 if r.clear_s >= s.clear_s:
                     self.recovery = None
                     self.log(t, "recovered", cur, seen, "continue", travelled_m=round(r.travelled, 6),
                              recovery=r.kind)
-                    return np.zeros(2), False, False
+                    # the lift and the pressing were no estimate of the world's offset: undo them
+                    return -r.normal * r.pressed, False, False
             else:
                 r.clear_s = 0.0
         if r.travelled + v > s.max_search_m:
@@ -194,8 +200,9 @@ class Monitor:
             return np.zeros(2), True, True
         r.travelled += v
         step = r.direction * v
-        if r.kind == SLIDE and unexpected and not np.allclose(r.direction, r.normal):
+        if r.kind == SLIDE and not np.allclose(r.direction, r.normal):
             f = sum(row[3] for row in unexpected)  # keep pressing lightly on the face while sliding
             err = min(max(f - s.press_force_n, -2.0), 2.0)
+            r.pressed += s.admittance_m_s_n * err * dt
             step = step + r.normal * (s.admittance_m_s_n * err * dt)
         return step, True, False

@@ -23,19 +23,41 @@ def render_rgb(sim, width=320, height=240):
     return np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3]
 
 
-def write_filmstrip(frames, path, title=""):
-    """Write frames [(t, rgb)] side by side as one PNG (atomic); returns the path."""
+def frame_captions(frames, events, per_frame=3):
+    """Caption lines per frame: the monitor events since the previous frame (time, deviation,
+    action; at most ``per_frame``, then a count of the rest)."""
+    out, prev = [], -float("inf")
+    for t, _ in frames:
+        mine = [e for e in events or () if prev < e["time"] <= t]
+        lines = [f"{e['time']:.2f} s {e['deviation'][:34]}: {e['action'].split(':')[0]}" for e in mine[:per_frame]]
+        if len(mine) > per_frame:
+            lines.append(f"+{len(mine) - per_frame} more events")
+        out.append(lines)
+        prev = t
+    return out
+
+
+def write_filmstrip(frames, path, title="", events=None):
+    """Write frames [(t, rgb)] side by side as one PNG (atomic); returns the path.
+
+    ``events``: the monitor's events (the result's ``monitor`` list), written under the frame
+    each happened before."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     n = len(frames)
-    fig, axes = plt.subplots(1, n, figsize=(2.4 * n, 2.2), squeeze=False)
-    for ax, (t, img) in zip(axes[0], frames, strict=True):
+    captions = frame_captions(frames, events)
+    rows = max((len(c) for c in captions), default=0)
+    fig, axes = plt.subplots(1, n, figsize=(2.4 * n, 2.2 + 0.3 * rows), squeeze=False)
+    for ax, (t, img), lines in zip(axes[0], frames, captions, strict=True):
         ax.imshow(img)
         ax.set_title(f"t = {t:.2f} s", fontsize=8)
         ax.axis("off")
+        if lines:
+            ax.text(0.0, -0.04, "\n".join(lines), transform=ax.transAxes, fontsize=5.5, va="top",
+                    color="#b00000", wrap=True)
     if title:
         fig.suptitle(title, fontsize=9)
     fig.tight_layout()

@@ -22,6 +22,7 @@ from apo_msgs_py.topics import GANTRY_JOINTS, WORLD_FRAME
 CONTACT_SET_V = "apo.contact_set/1"
 SEGMENTS_V = "apo.segments/1"
 EXECUTION_V = "apo.execution/1"
+MONITOR_EVENT_V = "apo.monitor_event/1"
 TWO_PI = 2.0 * math.pi
 
 
@@ -293,6 +294,22 @@ def execution_status_to_msg(stamp, state, fields=None):
     message = fields.get("reason") or state
     vals = [("state", state)] + [(k, _plain(v)) for k, v in fields.items() if k != "state"]
     return _array(stamp, [_status("execution", message, EXECUTION_V, vals, ERROR if bad else OK)])
+
+
+def monitor_event_to_msg(stamp, event):
+    """DiagnosticArray (``apo.monitor_event/1``) of one execution monitor event (a dict with
+    time, deviation, expected, seen, action and extra fields); message: "deviation: action".
+    Level WARN when the action recovers or continues, ERROR when it stops."""
+    level = ERROR if event.get("action") == "stop" else WARN
+    vals = [(k, _plain(v)) for k, v in event.items()]
+    return _array(stamp, [_status("monitor", f"{event.get('deviation')}: {event.get('action')}", MONITOR_EVENT_V,
+                                  vals, level)])
+
+
+def monitor_event_from_msg(msg):
+    """The event dict of a monitor event message."""
+    _check(msg, MONITOR_EVENT_V)
+    return dict(_values(msg.status[0], "monitor"))
 
 
 def execution_status_from_msg(msg):

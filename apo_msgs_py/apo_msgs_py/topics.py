@@ -113,6 +113,8 @@ GANTRY_TRAJECTORY = _t("gantry/joint_trajectory", "trajectory_msgs/msg/JointTraj
 GANTRY_JOINT_STATES = _t("gantry/joint_states", "sensor_msgs/msg/JointState", STREAM, "gantry state")
 EXECUTOR_STATUS = _t("executor/status", "diagnostic_msgs/msg/DiagnosticArray", LATCHED,
                      "execution status/result (mapping apo.execution/1, see convert.py)")
+EXECUTOR_MONITOR = _t("executor/monitor", "diagnostic_msgs/msg/DiagnosticArray", STREAM,
+                      "execution monitor events (mapping apo.monitor_event/1, see convert.py)")
 EXECUTOR_STOP = _t("executor/stop", "std_msgs/msg/Empty", STREAM, "stop the executor")
 CLOCK_TOPIC = _t("/clock", "rosgraph_msgs/msg/Clock", CLOCK, "simulated time from replay")
 
@@ -141,7 +143,8 @@ def tracker_pose(part):
 FIXED = (STEREO_LEFT_IMAGE, STEREO_RIGHT_IMAGE, STEREO_LEFT_INFO, STEREO_RIGHT_INFO, STEREO_EXTRINSIC_PRIOR,
          TRACKER_QUALITY,
          SCENE, CONTACTS, CONTACTS_MARKERS, MODEL_MARKERS, MODEL_PATH, MODEL_SEGMENTS, MODEL_JSON,
-         GROUND_TRUTH_CONTACTS, DEMO_END, GANTRY_TRAJECTORY, GANTRY_JOINT_STATES, EXECUTOR_STATUS, EXECUTOR_STOP, CLOCK_TOPIC)
+         GROUND_TRUTH_CONTACTS, DEMO_END, GANTRY_TRAJECTORY, GANTRY_JOINT_STATES, EXECUTOR_STATUS, EXECUTOR_MONITOR, EXECUTOR_STOP,
+         CLOCK_TOPIC)
 
 
 def lookup(name):
