@@ -57,11 +57,19 @@ def register(parser):
     parser.add_argument("--plan-range", type=float, default=0.003,
                         help="RRTConnect range [m] (3 mm solved fastest of 3 mm, 10 mm, OMPL's default)")
     parser.add_argument("--output", help="also write all numbers as JSON here")
+    from apo_execution.bench_worlds import add_arguments
+
+    add_arguments(parser)
     parser.set_defaults(func=run)
 
 
 def run(args):
     from apo_contacts.cli_bench import machine_line
+
+    if args.worlds:
+        from apo_execution import bench_worlds
+
+        return bench_worlds.run(args)
 
     start = time.perf_counter()
     print(machine_line(), flush=True)

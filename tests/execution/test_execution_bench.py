@@ -112,3 +112,28 @@ def test_failure_line_names_the_cause_and_the_modeled_goal_error(capsys):
     assert "model-hybrid jammed" in line and "seed 7" in line
     assert "modeled goal 1.20 mm, 0.50 deg from the true one" in line and "frames 50-63" in line
     assert bench._failure_line("cell", 0, _rec(True, True) | {"about": rec["about"]}) is None
+
+
+def test_worlds_bench_plan_and_table(capsys):
+    import argparse
+
+    from apo_execution import bench_worlds as bw
+
+    ns = argparse.Namespace(offsets=[0.0, 1.0], rotation=0.5, grasp=0.0, seeds=2, sources="grid",
+                            methods=["position", "hybrid+monitor"])
+    items = bw.world_items(ns)
+    assert len(items) == len(bw.CLEARANCES_MM) * 2 * 2
+    assert all(it[4] == 0.0 for it in items if it[3] == 0.0) and all(it[4] == 0.5 for it in items if it[3] == 1.0)
+
+    def run(ok, stop_event, devs):
+        return {"success": ok, "jammed": False, "stopped": not ok, "refused": False, "peak_contact_force_n": 2.0,
+                "mean_contact_force_n": 1.0, "recoveries": len(devs), "stop_event": stop_event, "deviations": devs}
+
+    recs = [{"offset_mm": 0.0, "rotation_deg": 0.0, "grasp_deg": 0.0, "position": run(True, False, []),
+             "hybrid+monitor": run(True, False, [])},
+            {"offset_mm": 1.0, "rotation_deg": 0.5, "grasp_deg": 0.0, "position": run(False, False, []),
+             "hybrid+monitor": run(False, True, ["unexpected contact"])}]
+    tab = bw.summarize(recs, ns.methods)
+    assert tab[0.0]["hybrid+monitor"]["runs_with_deviation"] == 0 and tab[1.0]["position"]["silent_failures"] == 1
+    assert tab[1.0]["hybrid+monitor"]["silent_failures"] == 0 and tab[1.0]["hybrid+monitor"]["recoveries"] == 1
+    assert "offset 1.0 mm" in capsys.readouterr().out
