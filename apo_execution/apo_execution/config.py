@@ -114,7 +114,7 @@ class MonitorSettings:
     admittance_m_s_n: float = 0.002  # command speed per newton of force error in a slide
     max_recoveries: int = 8
     guard_m: float = 2e-3  # within this of a contact's surface (this segment's or the next) ...
-    guard_speed_m_s: float = 0.01  # ... the path runs at most this fast (guarded approach)
+    guard_speed_m_s: float = 0.004  # ... the path runs at most this fast (guarded approach)
 
 
 @dataclass(frozen=True)

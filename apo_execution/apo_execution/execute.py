@@ -123,25 +123,29 @@ class Execution:
         q = sim.state()[0]
         qb = q - self.delta  # where the executor believes the part is, in the model's scene
         seen = sim.contacts()
+        nxt_set = (segs[seg + 1].contacts if seg + 1 < len(segs) else frozenset()) - set(contacts)
+        prv_set = (segs[seg - 1].contacts if seg >= 1 else frozenset()) - set(contacts) - nxt_set
         cur = expected_contacts(self.table, contacts, qb)
-        near = set()
-        for k in (seg - 1, seg + 1):
-            if 0 <= k < len(segs):
-                near |= segs[k].contacts
-        around = cur + expected_contacts(self.table, near - set(contacts), qb)
+        nxt = expected_contacts(self.table, nxt_set, qb)
+        around = cur + nxt + expected_contacts(self.table, prv_set, qb)
         idx = match(around, seen, math.radians(mcfg.normal_match_deg))
-        felt, unexpected = felt_forces(around, seen, idx, mcfg.touch_force_n)
-        felt = felt[:len(cur)]
-        if self.hybrid is not None and cur:
-            self.delta[:2] += self.hybrid.follow(cur, felt, self.sense_dt)
+        felt_all, unexpected = felt_forces(around, seen, idx, mcfg.touch_force_n)
+        felt, felt_nxt = felt_all[:len(cur)], felt_all[len(cur):len(cur) + len(nxt)]
+        if self.hybrid is not None and (cur or nxt):
+            # the current contacts are sought and kept at the reference force; the next segment's,
+            # where they already press, are only backed off from (they come a little early)
+            push = np.maximum(felt_nxt, self.cfg.hybrid.normal_force_n)
+            self.delta[:2] += self.hybrid.follow(cur + nxt, np.concatenate([felt, push]), self.sense_dt)
             r = np.hypot(*self.delta[:2])
             if r > self.cfg.hybrid.max_follow_m:
                 self.delta[:2] *= self.cfg.hybrid.max_follow_m / r
         if self.monitor is None:
             return
-        # guarded approach: near the surfaces of this segment's and the next one's contacts the
-        # path runs at most guard_speed (an impact at full speed is a force spike in any mode)
-        rows = distance_rows(self.table, set(contacts) | (segs[seg + 1].contacts if seg + 1 < len(segs) else set()), qb)[0]
+        # guarded approach: near the surfaces of this segment's and the next one's contacts that
+        # are not felt yet, the path runs at most guard_speed (an impact at full speed is a force
+        # spike in any mode)
+        touched = {e.contact for e, f in zip(cur + nxt, felt_all, strict=False) if f > mcfg.touch_force_n}
+        rows = distance_rows(self.table, (set(contacts) | nxt_set) - touched, qb)[0]
         self.rate = 1.0
         if len(rows) and np.min(np.abs(rows)) < mcfg.guard_m:
             v = float(np.hypot(*self._reference()[1][:2]))
@@ -157,7 +161,7 @@ class Execution:
         total = float(sum(row[3] for row in seen))
         lag = (q - (self._reference()[0] + self.delta))[:2]
         inc, self.paused, halt = self.monitor.step(sim.time, self.sense_dt, cur, felt, unexpected, seen, total, centre,
-                                                   at_end, goal, lag, q[:2])
+                                                   at_end, goal, lag, q[:2], early=(nxt, felt_nxt))
         self.delta[:2] += inc
         if halt:
             self.stop()

@@ -76,12 +76,14 @@ class Monitor:
         """Events that report a deviation (a recovery's end is no new one)."""
         return [e for e in self.events if e["deviation"] != "recovered"]
 
-    def step(self, t, dt, cur, felt, unexpected, seen, total_n, centre, at_end, goal_expected, lag=None, pos=None):
+    def step(self, t, dt, cur, felt, unexpected, seen, total_n, centre, at_end, goal_expected, lag=None, pos=None,
+             early=((), ())):
         """One control step. ``cur``: expected contacts of the current segment (Expected),
         ``felt`` (len(cur),) force on each, ``unexpected`` felt points matched to no expected
         contact nearby, ``centre`` (2,) the part's centre, ``at_end``: the path is finished,
         ``goal_expected``/its felt forces: the final segment's contacts, ``lag`` (2,) the
-        joints' position minus the command, ``pos`` (2,) the joints' x, y.
+        joints' position minus the command, ``pos`` (2,) the joints' x, y, ``early``: the next
+        segment's expected contacts and their felt forces (a contact may come a little early).
         Returns (command offset increment (2,), pause the trajectory, stop)."""
         s = self.s
         self.over_s = self.over_s + dt if total_n > s.force_limit_n else 0.0
@@ -93,7 +95,8 @@ class Monitor:
             return self._recover(t, dt, cur, felt, unexpected, seen, goal_expected)
         touch = s.touch_force_n
         step = np.zeros(2)
-        for e, f in zip(cur, felt, strict=True):  # felt early: the world is offset along the normal
+        pairs = list(zip(cur, felt, strict=True)) + list(zip(*early, strict=True))
+        for e, f in pairs:  # felt early: the world is offset along the normal
             if f > touch and e.gap > s.gap_tol_m:
                 step += e.normal * e.gap
                 key = (e.label(), round(e.gap / s.gap_tol_m))
