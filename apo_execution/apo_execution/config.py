@@ -83,6 +83,10 @@ class HybridSettings:
     # reference (a displaced wall is followed, not hit): speed per newton of force error
     follow_m_s_n: float = 0.004
     max_follow_m: float = 3e-3  # the following never moves the command farther than this
+    # the wrist turns toward the angle between the sensed and the modeled normal of a felt
+    # contact on a fixed edge (a turned fixture), this fraction per sensor reading, at most
+    align_gain: float = 0.2
+    max_align_rad: float = math.radians(2.0)
 
 
 @dataclass(frozen=True)

@@ -131,6 +131,7 @@ class Execution:
         idx = match(around, seen, math.radians(mcfg.normal_match_deg))
         felt_all, unexpected = felt_forces(around, seen, idx, mcfg.touch_force_n)
         felt, felt_nxt = felt_all[:len(cur)], felt_all[len(cur):len(cur) + len(nxt)]
+        self._align(cur, seen, idx)
         if self.hybrid is not None and (cur or nxt):
             # the current contacts are sought and kept at the reference force; the next segment's,
             # where they already press, are only backed off from (they come a little early)
@@ -165,6 +166,20 @@ class Execution:
         self.delta[:2] += inc
         if halt:
             self.stop()
+
+    def _align(self, cur, seen, idx):
+        """Turn the part with the fixtures: a felt contact on a fixed edge (ve, ee) whose sensed
+        normal is turned from the model's says the fixture is turned by that angle."""
+        hs, touch = self.cfg.hybrid, self.cfg.monitor.touch_force_n
+        ang, w = 0.0, 0.0
+        for row, k in zip(seen, idx, strict=True):
+            if 0 <= k < len(cur) and cur[k].contact.kind in ("ve", "ee") and row[3] > touch:
+                e, n = cur[k].normal, row[2]
+                ang += row[3] * math.atan2(e[0] * n[1] - e[1] * n[0], float(np.dot(e, n)))
+                w += row[3]
+        if w > 0 and hs.align_gain > 0:
+            phi = min(max(ang / w, -hs.max_align_rad), hs.max_align_rad)
+            self.delta[2] += hs.align_gain * (phi - self.delta[2])
 
     def _step(self):
         sim, tol = self.sim, self.cfg.tol
