@@ -169,6 +169,16 @@ def summarize(records, methods):
                   f"{row['mean_n_median']:>10.2f} {row['jams']:>4} {row['stops']:>5} {row['recoveries']:>5} "
                   f"{row['silent_failures'] if mon else '-':>6} {row['runs_with_deviation'] if mon else '-':>6}",
                   flush=True)
+        sources = sorted({r.get("source", "") for r in rs})
+        if len(sources) > 1:
+            print(f"    by source: {' | '.join(sources)}")
+            for m in methods:
+                cells = []
+                for src in sources:
+                    xs = [r[m] for r in rs if r.get("source", "") == src and m in r]
+                    cells.append(f"{sum(bool(x['success']) for x in xs)}/{len(xs)}")
+                    table[off].setdefault(m, {}).setdefault("by_source", {})[src] = cells[-1]
+                print(f"      {m:<17} {' | '.join(cells)}")
     return table
 
 
@@ -189,8 +199,8 @@ def plot(table, methods, path, title):
             continue
         x = np.array([o for o, _ in pts]) + 0.03 * (k - len(methods) / 2)
         y = np.array([r["success"] / r["runs"] for _, r in pts])
-        lo = y - np.array([r["wilson95"][0] for _, r in pts])
-        hi = np.array([r["wilson95"][1] for _, r in pts]) - y
+        lo = np.maximum(y - np.array([r["wilson95"][0] for _, r in pts]), 0.0)
+        hi = np.maximum(np.array([r["wilson95"][1] for _, r in pts]) - y, 0.0)
         ax.errorbar(x, 100 * y, yerr=100 * np.vstack([lo, hi]), marker="o", capsize=3, label=m)
     ax.set_xlabel("fixture offset [mm]")
     ax.set_ylabel("success [%] (Wilson 95%)")
@@ -226,13 +236,13 @@ def run(args):
     out = {"design": {"offsets_mm": args.offsets, "rotation_deg": args.rotation, "grasp_deg": args.grasp,
                       "seeds": args.seeds, "sources": args.sources, "methods": args.methods},
            "table": {str(k): v for k, v in table.items()}, "runs": recs}
-    if args.plot:
-        plot(table, args.methods, args.plot, f"displaced worlds ({args.sources}, rotation {args.rotation:.2f} deg)")
-        print(f"\n  plot -> {args.plot}")
     out["wall_s"] = time.perf_counter() - start
-    print(f"\nbench took {out['wall_s'] / 60:.1f} min ({args.jobs} worker processes)", flush=True)
     if args.output:
         from apo_cspace.io import write_json
 
         write_json(args.output, out)
+    if args.plot:
+        plot(table, args.methods, args.plot, f"displaced worlds ({args.sources}, rotation {args.rotation:.2f} deg)")
+        print(f"\n  plot -> {args.plot}")
+    print(f"\nbench took {out['wall_s'] / 60:.1f} min ({args.jobs} worker processes)", flush=True)
     return 0

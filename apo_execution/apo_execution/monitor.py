@@ -184,6 +184,13 @@ class Monitor:
                              recovery=r.kind)
                 return -r.direction * min(self.retract_m, r.travelled), False, False
         else:
+            against = sum(row[3] for row in unexpected if float(np.dot(row[2], r.direction)) < -0.5)
+            if against > 2 * s.press_force_n and not np.allclose(r.direction, r.normal):
+                # a face across the slide stops it: the part is over the opening, go on down
+                self.recovery = None
+                self.log(t, "recovered", cur, seen, "continue (slide blocked by a face across it)",
+                         travelled_m=round(r.travelled, 6), recovery=r.kind)
+                return -r.normal * r.pressed, False, False
             dropped = float(np.dot(self.face_pos - self.pos, r.normal)) >= s.drop_m
             if not unexpected and (dropped or np.allclose(r.direction, r.normal)):
                 r.clear_s += dt  # gone, and the part moved past the face: the slide is done
