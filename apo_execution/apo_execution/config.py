@@ -81,8 +81,9 @@ class HybridSettings:
     extent_margin_m: float = 0.0  # a contact pushes only where its features overlap
     # the command follows each contact along its normal until the sensed force there is the
     # reference (a displaced wall is followed, not hit): speed per newton of force error
-    follow_m_s_n: float = 0.004
+    follow_m_s_n: float = 0.0  # off: at 0.004 three of five bundled demos drift 1.7 mm and jam in their own world
     max_follow_m: float = 3e-3  # the following never moves the command farther than this
+    max_seek_m: float = 1e-4  # nor seeks a contact not felt farther past its modeled place
     # the wrist turns toward the angle between the sensed and the modeled normal of a felt
     # contact on a fixed edge (a turned fixture), this fraction per sensor reading, at most
     align_gain: float = 0.2

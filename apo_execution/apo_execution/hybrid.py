@@ -52,9 +52,12 @@ class HybridController:
 
     def follow(self, expected, felt, dt):
         """Command offset increment (2,) [m] over dt: along each expected contact's normal,
-        ``follow_m_s_n`` x (felt - reference force); ``expected`` from sensing.expected_contacts."""
+        ``follow_m_s_n`` x (felt - reference force); ``expected`` from sensing.expected_contacts.
+        A contact not felt is sought only until the part is ``max_seek_m`` past its modeled place."""
         step = np.zeros(2)
         for e, f in zip(expected, felt, strict=True):
             err = min(max(f - self.s.normal_force_n, -FOLLOW_FORCE_CLIP_N), FOLLOW_FORCE_CLIP_N)
+            if err < 0 and e.gap < -self.s.max_seek_m:
+                continue  # not felt this far past its modeled place: no further (the monitor's case)
             step += e.normal * (self.s.follow_m_s_n * err * dt)
         return step
