@@ -37,6 +37,8 @@ def register(parser):
     parser.add_argument("--scenes", nargs="+", default=None, help="scene/motion names (default: all of each generator)")
     parser.add_argument("--timeout", type=float, default=120.0, help="seconds one model may take (default 120)")
     parser.add_argument("--cells", action="store_true", help="print every cell, not only the summaries")
+    parser.add_argument("--estimator", choices=["select", "hmm"], default="select",
+                        help="contact-state estimator to measure (as apo model --estimator; default select)")
     parser.add_argument("--extra-vertices", type=int, nargs="*", default=[],
                         help="also the cost scaling: peg-in-hole with this many more fixed vertices (e.g. 0 16 32 64)")
     parser.set_defaults(func=run)
@@ -59,14 +61,14 @@ def _make_demo(generator, name, seed, frames, sigma_mm):
     return generate(scene, motion, rng, sigma_xy=sx, sigma_theta=st, frames=frames)
 
 
-def _task(generator, name, seed, frames, sigma_mm, timed):
+def _task(generator, name, seed, frames, sigma_mm, timed, estimator="select"):
     """Build and score one model: (Score, seconds, cold s or None, warm s or None)."""
     from apo_cspace import model as model_module
     from apo_cspace.evaluate import score_model
     from apo_cspace.model import ModelParams, build_model
 
     demo = _make_demo(generator, name, seed, frames, sigma_mm)
-    params = ModelParams.for_scene(demo.scene)
+    params = ModelParams.for_scene(demo.scene, estimator=estimator)
     cold = warm = None
     if timed:
         model_module._SCENES.clear()
@@ -225,6 +227,7 @@ def run(args):
             raise InputError("--scenes", None, f"unknown {', '.join(unknown)} (have: {', '.join(sorted(known))})")
     splits = ["tuning", "heldout"] if args.split == "both" else [args.split]
     print(machine_line())
+    print(f"estimator: {args.estimator}")
     load = os.getloadavg()
     print(f"load average at start: {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
     print(f"{args.seeds} demonstration(s) per cell; accuracy on frames clear of transitions (> 1 sigma from where "
@@ -248,7 +251,8 @@ def run(args):
                         for sigma in args.sigmas:
                             cell = _Cell()
                             for k, seed in enumerate(seeds):
-                                cell.add(frames, worker.call((generator, name, seed, frames, sigma, k == 0), args.timeout))
+                                cell.add(frames, worker.call((generator, name, seed, frames, sigma, k == 0, args.estimator),
+                                                             args.timeout))
                             by_sigma[sigma].merge(cell)
                             if args.cells:
                                 print(_row(f"{name} {frames} {sigma:.1f}mm", cell.figures()), flush=True)

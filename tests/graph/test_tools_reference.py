@@ -16,7 +16,7 @@ import time
 import pytest
 from graph_support import Started, run_apo, spin_until
 
-from apo_msgs_py import launch
+from apo_bringup import launch
 
 pytestmark = pytest.mark.graph
 
