@@ -147,11 +147,16 @@ def make_node():
             self.end_t = cv.stamp_from_msg(msg.stamp) - 1e-9
             if self.t and self.t[-1] >= self.end_t:
                 self.finish()
-            self.arm()
+            self.arm(rearm=True)
 
-        def arm(self):
-            """(Re)start the one-shot timer of the nearest deadline (end grace, quiet period) of the
-            current demonstration; with no observation there is no timer (the idle node sleeps)."""
+        def arm(self, rearm=False):
+            """Keep one one-shot steady timer pending for the nearest deadline (end grace, quiet
+            period) of the current demonstration; with no observation there is no timer (the idle
+            node sleeps). An observation leaves a pending timer alone (``rearm=False``): recreating
+            it per message slowed the live path; the timer, when it fires early, re-arms for what
+            is still ahead, and demo/end (a nearer deadline) re-arms at once."""
+            if self.timer is not None and not rearm:
+                return
             if self.timer is not None:
                 self.destroy_timer(self.timer)
                 self.timer = None
@@ -170,7 +175,7 @@ def make_node():
             elif self.quiet_period_s and self.t and quiet >= self.quiet_period_s:
                 self.get_logger().info(f"no observation for {self.quiet_period_s} s: modeling what came")
                 self.finish()
-            self.arm()  # one-shot: the deadline still ahead, or no timer once the model is built
+            self.arm(rearm=True)  # one-shot: the deadline still ahead, or no timer once the model is built
 
         def finish(self):
             t, incremental = np.array(self.t), self.incremental
