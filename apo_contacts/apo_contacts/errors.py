@@ -18,11 +18,3 @@ class InputError(Exception):
     def __str__(self):
         place = f"{self.source}: {self.where}" if self.where else self.source
         return f"{place}: {self.problem}"
-
-
-def read_json(path, what):
-    """Parse a JSON file; an unreadable, non-UTF-8 or malformed one raises InputError naming the
-    file (``what`` says which kind of file, e.g. "scene file") and the place (see inputs.files)."""
-    from apo_contacts.inputs.files import read_json as read
-
-    return read(path, what)

@@ -10,7 +10,8 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 import shapely
 
-from apo_contacts.errors import InputError, read_json
+from apo_contacts.errors import InputError
+from apo_contacts.inputs.files import read_json
 from apo_contacts.inputs.values import MAX_COORD_M, is_number
 
 # Default thresholds of the contact conditions (1)-(3), in metres / radians-ish (ee_angle

@@ -45,7 +45,7 @@ class StereoMode:
         self.infos, self.T_world_left, self.tracker, self.pending, self.waiting = {}, None, None, {}, []
         self.scene_file, self.file_json, self.topic_json, self.seen, self.failing = scene_file, None, None, [], None
         if scene_file:
-            from apo_contacts.errors import read_json
+            from apo_contacts.inputs.files import read_json
             from apo_contacts.scene import scene_from_json
 
             self.file_json = read_json(scene_file, "scene file")

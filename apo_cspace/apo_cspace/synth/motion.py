@@ -39,7 +39,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from apo_contacts.contacts import KINDS, Contact, reduce_contacts
-from apo_contacts.errors import InputError, read_json
+from apo_contacts.errors import InputError
+from apo_contacts.inputs.files import read_json
 
 COORDS = ("x", "y", "theta")
 # feature kinds each contact kind pairs: (moving, fixed)
