@@ -131,6 +131,8 @@ def consistent(node, state):
     nodes, topic_rows, _ = state
     if any(name == UNKNOWN_NODE for _, _, ends in topic_rows for _, name, _ in ends):
         return False
+    from rclpy.node import NodeNameNonExistentError
+
     me = (node.get_namespace(), node.get_name())
     for name, ns in nodes:
         if (ns, name) == me:
@@ -138,10 +140,13 @@ def consistent(node, state):
         # publications and subscriptions are discovered separately: a ROS node always publishes
         # (/rosout, /parameter_events), and one that is not a hidden tool node reads too (a
         # subscription or its parameter services)
-        if not node.get_publisher_names_and_types_by_node(name, ns):
-            return False
-        if not name.startswith("_") and not (node.get_subscriber_names_and_types_by_node(name, ns)
-                                             or node.get_service_names_and_types_by_node(name, ns)):
+        try:
+            if not node.get_publisher_names_and_types_by_node(name, ns):
+                return False
+            if not name.startswith("_") and not (node.get_subscriber_names_and_types_by_node(name, ns)
+                                                 or node.get_service_names_and_types_by_node(name, ns)):
+                return False
+        except NodeNameNonExistentError:  # it left between the listing and the question: not settled
             return False
     return True
 

@@ -74,4 +74,8 @@ def test_node_in_a_displaced_world_reports_monitor_events(tmp_path):
         node.destroy_node()
         rclpy.try_shutdown()
         proc.terminate()
-        proc.communicate(timeout=10)
+        try:  # a loaded machine can take a while to tear the simulation down
+            proc.communicate(timeout=30)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.communicate()
